@@ -1,0 +1,89 @@
+// The dynamics of a grid domain with one task: where a trial starts, how an
+// action moves the robot, and what it earns.
+//
+// As in the paper (section 5.1) the robot's position is continuous. Each of
+// the four actions moves it `step_size` in its direction plus independent
+// uniform noise in (-noise, noise) on each coordinate. An obstacle-avoidance
+// system blocks any move whose straight segment touches a wall cell; the
+// robot then stays put. The learner sees only the cell that holds the
+// position. Entering a goal cell gives reward 1 and ends the trial.
+#ifndef POLICY_REUSE_COMMON_ENVIRONMENT_H_
+#define POLICY_REUSE_COMMON_ENVIRONMENT_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "common/grid_map.h"
+#include "common/random.h"
+#include "common/task.h"
+
+namespace policy_reuse {
+
+enum Action : int { kNorth = 0, kEast = 1, kSouth = 2, kWest = 3 };
+inline constexpr int kNumActions = 4;
+
+struct Dynamics {
+  double step_size = 1.0;
+  double noise = 0.2;  // Half-width of the uniform noise per coordinate.
+};
+
+struct Position {
+  double x = 0;
+  double y = 0;
+};
+
+struct StepResult {
+  int state = 0;
+  double reward = 0;
+  bool terminal = false;  // A goal was entered.
+};
+
+// True when the closed segment from `a` to `b` touches the closed unit square
+// of cell `c`. Exposed for tests.
+bool SegmentTouchesCell(Position a, Position b, Cell c);
+
+class Environment {
+ public:
+  // Fails when `task` is not valid on `map` (see ValidateTask) or the
+  // dynamics are out of range.
+  static absl::StatusOr<Environment> Create(const GridMap& map, const Task& task,
+                                            Dynamics dynamics = {});
+
+  int num_states() const { return map_.num_cells(); }
+  const GridMap& map() const { return map_; }
+  const Dynamics& dynamics() const { return dynamics_; }
+  bool IsGoal(int state) const { return goal_[state]; }
+
+  // Starts a trial at a uniformly random point of a uniformly random free,
+  // non-goal cell. Returns the state.
+  int Reset(Rng& rng);
+
+  // Applies `action` with noise and obstacle avoidance.
+  StepResult Step(Action action, Rng& rng);
+
+  // Applies `action` with the given noise draw, without randomness. Exposed
+  // so tests can check the geometry exactly.
+  StepResult StepWithNoise(Action action, double noise_x, double noise_y);
+
+  Position position() const { return position_; }
+  int state() const { return StateOf(position_); }
+  // Places the robot; `p` must lie in a free cell.
+  void set_position(Position p) { position_ = p; }
+
+ private:
+  Environment(const GridMap& map, std::vector<uint8_t> goal, std::vector<int> start_cells,
+              Dynamics dynamics);
+  int StateOf(Position p) const;
+  bool MoveIsBlocked(Position from, Position to) const;
+
+  GridMap map_;
+  std::vector<uint8_t> goal_;
+  std::vector<int> start_cells_;
+  Dynamics dynamics_;
+  Position position_;
+};
+
+}  // namespace policy_reuse
+
+#endif  // POLICY_REUSE_COMMON_ENVIRONMENT_H_

@@ -1,0 +1,175 @@
+#include "common/policy_codec.h"
+
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstring>
+
+#include "absl/strings/str_cat.h"
+#include "nlohmann/json.hpp"
+
+namespace policy_reuse {
+namespace {
+
+constexpr char kMagic[4] = {'P', 'R', 'Q', 'T'};
+constexpr char kJsonFormat[] = "policy-reuse/q-table";
+constexpr size_t kHeaderBytes = 16;
+
+void PutU32(std::string& out, uint32_t v) {
+  for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
+}
+
+uint32_t GetU32(absl::string_view in, size_t at) {
+  uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(static_cast<uint8_t>(in[at + i])) << (8 * i);
+  return v;
+}
+
+void PutF64(std::string& out, double d) {
+  const auto bits = std::bit_cast<uint64_t>(d);
+  for (int i = 0; i < 8; ++i) out.push_back(static_cast<char>((bits >> (8 * i)) & 0xff));
+}
+
+double GetF64(absl::string_view in, size_t at) {
+  uint64_t bits = 0;
+  for (int i = 0; i < 8; ++i) bits |= static_cast<uint64_t>(static_cast<uint8_t>(in[at + i])) << (8 * i);
+  return std::bit_cast<double>(bits);
+}
+
+absl::Status CheckSize(int64_t num_states, int64_t num_actions) {
+  if (num_actions != kNumActions) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("Q table has ", num_actions, " actions; expected ", kNumActions));
+  }
+  if (num_states < 1 || num_states > kMaxPolicyStates) {
+    return absl::InvalidArgumentError(absl::StrCat("Q table has ", num_states,
+                                                   " states; expected 1 to ", kMaxPolicyStates));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status NonFinite(size_t index) {
+  return absl::InvalidArgumentError(absl::StrCat("Q table value ", index, " is not finite"));
+}
+
+}  // namespace
+
+uint32_t Crc32(absl::string_view bytes) {
+  static const std::array<uint32_t, 256> table = [] {
+    std::array<uint32_t, 256> t{};
+    for (uint32_t i = 0; i < 256; ++i) {
+      uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  uint32_t crc = 0xFFFFFFFFu;
+  for (const char ch : bytes) crc = table[(crc ^ static_cast<uint8_t>(ch)) & 0xff] ^ (crc >> 8);
+  return crc ^ 0xFFFFFFFFu;
+}
+
+std::string EncodeQTableBinary(const QTable& q) {
+  std::string out(kMagic, 4);
+  out.reserve(kHeaderBytes + q.values().size() * 8 + 4);
+  PutU32(out, kPolicyFormatVersion);
+  PutU32(out, static_cast<uint32_t>(q.num_states()));
+  PutU32(out, kNumActions);
+  for (const double v : q.values()) PutF64(out, v);
+  PutU32(out, Crc32(out));
+  return out;
+}
+
+absl::StatusOr<QTable> DecodeQTableBinary(absl::string_view bytes) {
+  if (bytes.size() < kHeaderBytes + 4 || std::memcmp(bytes.data(), kMagic, 4) != 0) {
+    return absl::InvalidArgumentError("not a binary Q table (missing 'PRQT' header)");
+  }
+  const uint32_t version = GetU32(bytes, 4);
+  if (version != kPolicyFormatVersion) {
+    return absl::InvalidArgumentError(absl::StrCat("binary Q table has format version ", version,
+                                                   "; this build reads version ",
+                                                   kPolicyFormatVersion));
+  }
+  const uint32_t num_states = GetU32(bytes, 8);
+  const uint32_t num_actions = GetU32(bytes, 12);
+  if (auto s = CheckSize(num_states, num_actions); !s.ok()) return s;
+  const size_t values = static_cast<size_t>(num_states) * kNumActions;
+  const size_t expected = kHeaderBytes + values * 8 + 4;
+  if (bytes.size() != expected) {
+    return absl::InvalidArgumentError(absl::StrCat("binary Q table is ", bytes.size(),
+                                                   " bytes; its header implies ", expected));
+  }
+  const uint32_t stored_crc = GetU32(bytes, expected - 4);
+  if (Crc32(bytes.substr(0, expected - 4)) != stored_crc) {
+    return absl::DataLossError("binary Q table checksum mismatch: the data is corrupt");
+  }
+  QTable q(static_cast<int>(num_states));
+  for (size_t i = 0; i < values; ++i) {
+    const double v = GetF64(bytes, kHeaderBytes + i * 8);
+    if (!std::isfinite(v)) return NonFinite(i);
+    q.mutable_values()[i] = v;
+  }
+  return q;
+}
+
+std::string EncodeQTableJson(const QTable& q) {
+  static constexpr char kLetters[kNumActions] = {'N', 'E', 'S', 'W'};
+  nlohmann::json rows = nlohmann::json::array();
+  std::string greedy;
+  const std::vector<Action> actions = q.GreedyActions();
+  for (int s = 0; s < q.num_states(); ++s) {
+    rows.push_back({q.at(s, 0), q.at(s, 1), q.at(s, 2), q.at(s, 3)});
+    greedy.push_back(kLetters[actions[s]]);
+  }
+  nlohmann::json doc = {{"format", kJsonFormat},   {"version", kPolicyFormatVersion},
+                        {"num_states", q.num_states()}, {"num_actions", kNumActions},
+                        {"q", std::move(rows)},     {"greedy", greedy}};
+  return doc.dump();
+}
+
+absl::StatusOr<QTable> DecodeQTableJson(absl::string_view json) {
+  const nlohmann::json doc = nlohmann::json::parse(json.begin(), json.end(), nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded()) return absl::InvalidArgumentError("Q table JSON does not parse");
+  if (!doc.is_object()) return absl::InvalidArgumentError("Q table JSON must be an object");
+  const auto format = doc.find("format");
+  if (format == doc.end() || !format->is_string() || *format != kJsonFormat) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("Q table JSON needs \"format\": \"", kJsonFormat, "\""));
+  }
+  const auto version = doc.find("version");
+  if (version == doc.end() || !version->is_number_unsigned() || *version != kPolicyFormatVersion) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("Q table JSON needs \"version\": ", kPolicyFormatVersion));
+  }
+  const auto rows = doc.find("q");
+  if (rows == doc.end() || !rows->is_array()) {
+    return absl::InvalidArgumentError("Q table JSON needs \"q\", an array of rows");
+  }
+  if (auto s = CheckSize(static_cast<int64_t>(rows->size()), kNumActions); !s.ok()) return s;
+  const auto declared = doc.find("num_states");
+  if (declared != doc.end() && (!declared->is_number_integer() || *declared != rows->size())) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("Q table JSON says num_states ", declared->dump(), " but \"q\" has ",
+                     rows->size(), " rows"));
+  }
+  QTable q(static_cast<int>(rows->size()));
+  for (size_t s = 0; s < rows->size(); ++s) {
+    const nlohmann::json& row = (*rows)[s];
+    if (!row.is_array() || row.size() != kNumActions) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("Q table JSON row ", s, " must be an array of ", kNumActions, " numbers"));
+    }
+    for (int a = 0; a < kNumActions; ++a) {
+      if (!row[a].is_number()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("Q table JSON row ", s, " entry ", a, " is not a number"));
+      }
+      const double v = row[a].get<double>();
+      if (!std::isfinite(v)) return NonFinite(s * kNumActions + a);
+      q.at(static_cast<int>(s), a) = v;
+    }
+  }
+  return q;
+}
+
+}  // namespace policy_reuse

@@ -1,0 +1,5 @@
+include(GoogleTest)
+add_subdirectory(core)
+if(PR_BUILD_SERVICE)
+  add_subdirectory(service)
+endif()

@@ -1,0 +1,1 @@
+# service tests: see server issue
