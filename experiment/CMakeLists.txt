@@ -1,1 +1,14 @@
+# The paper's experiments: pr_paper holds the figure definitions and their
+# CSV/SVG/table writers (reused by tests and benchmarks); prexperiment is the
+# command line that runs them.
+add_library(pr_paper
+  csv.cc
+  file_util.cc
+  gain_table.cc
+  paper_figures.cc
+  svg_plot.cc
+)
+target_link_libraries(pr_paper PUBLIC pr_core absl::strings absl::str_format)
 
+add_executable(prexperiment prexperiment_main.cc)
+target_link_libraries(prexperiment PRIVATE pr_paper absl::flags absl::flags_parse absl::flags_usage)
