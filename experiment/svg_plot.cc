@@ -22,6 +22,11 @@ constexpr double kLegendGap = 18;
 constexpr double kLegendSample = 26;      // Length of the line sample.
 constexpr double kLegendCharWidth = 7.6;  // Average glyph width at 13 px.
 
+// The clip region reaches this far left and right of the frame, so that the
+// nudged error bars at the last trial are not cut in half. Vertically it
+// stays at the frame: that is where out-of-range bar ends must stop.
+constexpr double kClipSlack = 10;
+
 // Series with at most this many points (test curves) also get a marker at
 // each point, since they are discrete measurements.
 constexpr size_t kMaxMarkedPoints = 60;
@@ -151,13 +156,13 @@ std::string RenderPanelSvg(const Panel& panel) {
   const double width = std::ceil(kLeft + kPlotWidth + kLegendGap + kLegendSample + 8 +
                                  kLegendCharWidth * static_cast<double>(longest) + 16);
 
-  std::string svg = absl::StrCat("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n",
-                                 "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"", width,
-                                 "\" height=\"", kHeight, "\" viewBox=\"0 0 ", width, " ", kHeight,
-                                 "\">\n", "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n",
-                                 "<clipPath id=\"plot\"><rect x=\"", Px(kLeft), "\" y=\"", Px(kTop),
-                                 "\" width=\"", Px(kPlotWidth), "\" height=\"", Px(kPlotHeight),
-                                 "\"/></clipPath>\n");
+  std::string svg = absl::StrCat(
+      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n",
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"", width, "\" height=\"", kHeight,
+      "\" viewBox=\"0 0 ", width, " ", kHeight, "\">\n",
+      "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n", "<clipPath id=\"plot\"><rect x=\"",
+      Px(kLeft - kClipSlack), "\" y=\"", Px(kTop), "\" width=\"", Px(kPlotWidth + 2 * kClipSlack),
+      "\" height=\"", Px(kPlotHeight), "\"/></clipPath>\n");
 
   // Title.
   absl::StrAppend(&svg, "<text x=\"", Px(kLeft + kPlotWidth / 2), "\" y=\"", Px(kTop - 18),
