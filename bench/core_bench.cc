@@ -1,0 +1,135 @@
+// Throughput of the learning core, single-threaded: environment steps per
+// second (items_per_second) of Q-learning under each exploration strategy
+// of the paper, of the greedy tests, and of Environment::Step alone.
+//
+// The learning benchmarks replay the experiments' pattern: one trial per
+// iteration, a fresh Q table every K = 2000 trials so that the schedules
+// (epsilon, tau) sweep their whole range as in a learning process.
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "benchmark/benchmark.h"
+#include "common/converged_policy.h"
+#include "common/environment.h"
+#include "common/evaluation.h"
+#include "common/exploration.h"
+#include "common/office.h"
+#include "common/q_learning.h"
+#include "common/q_table.h"
+#include "common/random.h"
+
+namespace policy_reuse {
+namespace {
+
+constexpr int kTrialsPerProcess = 2000;  // K of the paper.
+
+Environment OmegaEnvironment() { return *Environment::Create(OfficeMap(), OfficeTaskOmega()); }
+
+// Pi_4, the most useful past policy for Omega, learned once per process.
+const QTable& ConvergedPi4() {
+  static const QTable* const q = [] {
+    const Environment env = *Environment::Create(OfficeMap(), OfficePastTask(4));
+    return new QTable(LearnConvergedPolicy(env, /*seed=*/4));
+  }();
+  return *q;
+}
+
+void BM_LearnSteps(benchmark::State& state, StrategyKind kind) {
+  Environment env = OmegaEnvironment();
+  const QTable* past = kind == StrategyKind::kPiReuse ? &ConvergedPi4() : nullptr;
+  std::unique_ptr<Explorer> explorer = *MakeExplorer(PaperStrategy(kind), past, env.num_states());
+  const LearningParams params;  // The paper's alpha, gamma and H.
+  Rng rng = MakeRng(1, 0);
+  QTable q(env.num_states());
+  int trial = 0;
+  int64_t steps = 0;
+  for (auto _ : state) {
+    if (trial == kTrialsPerProcess) {
+      q = QTable(env.num_states());
+      trial = 0;
+    }
+    explorer->BeginTrial(trial++);
+    const TrialOutcome outcome = RunLearningTrial(env, q, *explorer, params, rng);
+    steps += outcome.steps;
+    benchmark::DoNotOptimize(outcome.gain);
+  }
+  state.SetItemsProcessed(steps);
+  state.counters["steps_per_trial"] =
+      benchmark::Counter(static_cast<double>(steps) / static_cast<double>(state.iterations()));
+}
+BENCHMARK_CAPTURE(BM_LearnSteps, random, StrategyKind::kRandom);
+BENCHMARK_CAPTURE(BM_LearnSteps, greedy, StrategyKind::kGreedy);
+BENCHMARK_CAPTURE(BM_LearnSteps, epsilon_greedy, StrategyKind::kEpsilonGreedy);
+BENCHMARK_CAPTURE(BM_LearnSteps, boltzmann, StrategyKind::kBoltzmann);
+BENCHMARK_CAPTURE(BM_LearnSteps, pi_reuse_pi4, StrategyKind::kPiReuse);
+
+// The paper's test of a Q snapshot: greedy trials with no update, here of
+// the converged Pi_4 on its own task (short trials, about 10 steps).
+void BM_GreedyTestSteps(benchmark::State& state) {
+  Environment env = *Environment::Create(OfficeMap(), OfficePastTask(4));
+  const QTable& q = ConvergedPi4();
+  const LearningParams params;
+  Rng rng = MakeRng(1, 1);
+  constexpr int kTrials = 100;
+  double steps = 0;
+  for (auto _ : state) {
+    const GreedyTest t = TestGreedy(env, q, params, kTrials, rng);
+    steps += t.mean_steps * kTrials;
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(steps));
+}
+BENCHMARK(BM_GreedyTestSteps);
+
+// Environment::Step alone with uniformly random actions, drawn up front so
+// that their cost is not counted; a goal restarts the trial.
+void BM_EnvironmentStep(benchmark::State& state) {
+  Environment env = OmegaEnvironment();
+  Rng rng = MakeRng(1, 2);
+  std::vector<Action> actions(4096);
+  for (Action& a : actions) a = static_cast<Action>(UniformIndex(rng, kNumActions));
+  env.Reset(rng);
+  size_t i = 0;
+  for (auto _ : state) {
+    const StepResult r = env.Step(actions[i++ & 4095], rng);
+    if (r.terminal) env.Reset(rng);
+    benchmark::DoNotOptimize(r.state);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_EnvironmentStep);
+
+// Step with the noise given: the geometry (move, obstacle test, state of the
+// new position) without the two random draws.
+void BM_EnvironmentStepWithNoise(benchmark::State& state) {
+  Environment env = OmegaEnvironment();
+  Rng rng = MakeRng(1, 3);
+  std::vector<Action> actions(4096);
+  std::vector<double> noise(8192);
+  for (Action& a : actions) a = static_cast<Action>(UniformIndex(rng, kNumActions));
+  for (double& n : noise) n = UniformIn(rng, -0.2, 0.2);
+  env.Reset(rng);
+  size_t i = 0;
+  for (auto _ : state) {
+    const size_t k = i++ & 4095;
+    const StepResult r = env.StepWithNoise(actions[k], noise[2 * k], noise[2 * k + 1]);
+    if (r.terminal) env.Reset(rng);
+    benchmark::DoNotOptimize(r.state);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_EnvironmentStepWithNoise);
+
+// The random number engine by itself, for scale: a step draws two to four
+// numbers.
+void BM_RngDraw(benchmark::State& state) {
+  Rng rng = MakeRng(1, 4);
+  for (auto _ : state) benchmark::DoNotOptimize(rng());
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_RngDraw);
+
+}  // namespace
+}  // namespace policy_reuse
+
+BENCHMARK_MAIN();
