@@ -1,0 +1,22 @@
+# The service: adapts the learning core to gRPC and SQLite.
+add_library(pr_server
+  job_runner.cc
+  job_stream.cc
+  log.cc
+  names.cc
+  scheduler.cc
+  service.cc
+  sqlite.cc
+  store.cc
+  validation.cc
+)
+target_include_directories(pr_server PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(pr_server
+  PUBLIC pr_core pr_proto PkgConfig::SQLITE3 absl::synchronization absl::time absl::status
+         absl::statusor absl::strings absl::random_random absl::str_format
+  PRIVATE nlohmann_json::nlohmann_json
+)
+
+add_executable(prserver main.cc)
+target_link_libraries(prserver PRIVATE pr_server grpc++_reflection absl::flags absl::flags_parse
+                                       absl::flags_usage)

@@ -1,0 +1,66 @@
+#include "server/job_stream.h"
+
+#include <utility>
+
+namespace policy_reuse::server {
+
+void JobStream::Publish(const std::vector<policyreuse::v1::JobEvent>& events) {
+  if (events.empty()) return;
+  absl::MutexLock lock(&mu_);
+  for (const auto& e : events) events_.push_back(e);
+  last_ = events.back().sequence();
+  while (events_.size() > window_) events_.pop_front();
+}
+
+void JobStream::Finish() {
+  absl::MutexLock lock(&mu_);
+  finished_ = true;
+}
+
+int64_t JobStream::last_sequence() const {
+  absl::MutexLock lock(&mu_);
+  return last_;
+}
+
+JobStream::Batch JobStream::Next(int64_t after, size_t max, absl::Duration timeout) {
+  absl::MutexLock lock(&mu_);
+  const auto ready = [this, after]()
+                         ABSL_SHARED_LOCKS_REQUIRED(mu_) { return last_ > after || finished_; };
+  mu_.AwaitWithTimeout(absl::Condition(&ready), timeout);
+  Batch batch;
+  if (after >= last_) {
+    batch.finished = finished_;
+    return batch;
+  }
+  const int64_t first_held = events_.empty() ? last_ + 1 : events_.front().sequence();
+  if (after + 1 < first_held) {
+    batch.read_store = true;
+    return batch;
+  }
+  for (auto it = events_.begin() + (after + 1 - first_held);
+       it != events_.end() && batch.events.size() < max; ++it) {
+    batch.events.push_back(*it);
+  }
+  batch.finished = finished_ && batch.events.empty();
+  return batch;
+}
+
+std::shared_ptr<JobStream> StreamRegistry::Create(int64_t job_id, int64_t last_sequence) {
+  auto stream = std::make_shared<JobStream>(last_sequence);
+  absl::MutexLock lock(&mu_);
+  streams_[job_id] = stream;
+  return stream;
+}
+
+std::shared_ptr<JobStream> StreamRegistry::Find(int64_t job_id) const {
+  absl::MutexLock lock(&mu_);
+  auto it = streams_.find(job_id);
+  return it == streams_.end() ? nullptr : it->second;
+}
+
+void StreamRegistry::Remove(int64_t job_id) {
+  absl::MutexLock lock(&mu_);
+  streams_.erase(job_id);
+}
+
+}  // namespace policy_reuse::server

@@ -1,0 +1,70 @@
+// The live events of running jobs, shared between the job that produces them
+// and the clients that watch it.
+//
+// A job commits its events to the store in small batches and then publishes
+// each batch here, so every event a watcher sees is already durable. The
+// stream keeps only a bounded window of recent events; a watcher that has
+// fallen behind the window reads the rest back from the store. So a slow
+// watcher costs the job nothing and memory stays bounded however long the
+// job runs.
+#ifndef POLICY_REUSE_SERVER_JOB_STREAM_H_
+#define POLICY_REUSE_SERVER_JOB_STREAM_H_
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "absl/base/thread_annotations.h"
+#include "absl/synchronization/mutex.h"
+#include "absl/time/time.h"
+#include "policyreuse/v1/policy_reuse.pb.h"
+
+namespace policy_reuse::server {
+
+class JobStream {
+ public:
+  // `last_sequence`: the last event already in the store.
+  explicit JobStream(int64_t last_sequence, size_t window = 4096)
+      : window_(window), last_(last_sequence) {}
+
+  // Appends committed events, numbered from last_sequence() + 1 on.
+  void Publish(const std::vector<policyreuse::v1::JobEvent>& events);
+  // No more events will come.
+  void Finish();
+
+  struct Batch {
+    std::vector<policyreuse::v1::JobEvent> events;
+    bool read_store = false;  // Events after `after` have left the window.
+    bool finished = false;    // And none are left to send.
+  };
+  // Events after `after` (at most `max`), waiting up to `timeout` for one.
+  Batch Next(int64_t after, size_t max, absl::Duration timeout);
+
+  int64_t last_sequence() const;
+
+ private:
+  const size_t window_;
+  mutable absl::Mutex mu_;
+  std::deque<policyreuse::v1::JobEvent> events_ ABSL_GUARDED_BY(mu_);
+  int64_t last_ ABSL_GUARDED_BY(mu_);
+  bool finished_ ABSL_GUARDED_BY(mu_) = false;
+};
+
+// The streams of the jobs running now, by job id.
+class StreamRegistry {
+ public:
+  std::shared_ptr<JobStream> Create(int64_t job_id, int64_t last_sequence);
+  // Null when the job is not running: its events are all in the store.
+  std::shared_ptr<JobStream> Find(int64_t job_id) const;
+  void Remove(int64_t job_id);
+
+ private:
+  mutable absl::Mutex mu_;
+  std::map<int64_t, std::shared_ptr<JobStream>> streams_ ABSL_GUARDED_BY(mu_);
+};
+
+}  // namespace policy_reuse::server
+
+#endif  // POLICY_REUSE_SERVER_JOB_STREAM_H_

@@ -1,0 +1,36 @@
+// Resource names of the API ("domains/{id}", "policies/{id}", "jobs/{n}")
+// and the checks that turn a bad one into INVALID_ARGUMENT naming the field.
+#ifndef POLICY_REUSE_SERVER_NAMES_H_
+#define POLICY_REUSE_SERVER_NAMES_H_
+
+#include <cstdint>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+
+namespace policy_reuse::server {
+
+// 1-63 characters of [a-z0-9-], starting with a letter.
+absl::Status ValidateId(absl::string_view field, absl::string_view id);
+
+// The {id} of "domains/{id}" in `field`.
+absl::StatusOr<std::string> ParseDomainName(absl::string_view field, absl::string_view name);
+absl::StatusOr<std::string> ParsePolicyName(absl::string_view field, absl::string_view name);
+absl::StatusOr<int64_t> ParseJobName(absl::string_view field, absl::string_view name);
+
+std::string DomainName(absl::string_view id);
+std::string PolicyName(absl::string_view id);
+std::string JobName(int64_t id);
+
+// Opaque page tokens wrapping the last key of the previous page.
+std::string EncodePageToken(absl::string_view key);
+absl::StatusOr<std::string> DecodePageToken(absl::string_view token);
+
+// page_size 0 means the default (50); negative is an error; above 1000 is
+// clamped to 1000.
+absl::StatusOr<int> PageSize(int requested);
+
+}  // namespace policy_reuse::server
+
+#endif  // POLICY_REUSE_SERVER_NAMES_H_

@@ -1,0 +1,381 @@
+#include "server/service.h"
+
+#include <algorithm>
+
+#include "absl/random/random.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
+#include "common/environment.h"
+#include "common/evaluation.h"
+#include "common/grid_map.h"
+#include "common/policy_codec.h"
+#include "google/protobuf/util/time_util.h"
+#include "server/job_runner.h"
+#include "server/names.h"
+#include "server/validation.h"
+
+namespace policy_reuse::server {
+namespace {
+
+using google::protobuf::util::TimeUtil;
+
+// Largest accepted map text: a 1024x1024 map with line breaks.
+constexpr size_t kMaxMapBytes = 1025 * 1024 + 16;
+constexpr int kEventBatch = 256;
+
+bool IsTerminal(pb::JobState s) {
+  return s == pb::SUCCEEDED || s == pb::FAILED || s == pb::CANCELLED;
+}
+
+absl::Status WithField(absl::string_view field, const absl::Status& s) {
+  if (s.ok()) return s;
+  return absl::Status(s.code(), absl::StrCat(field, ": ", s.message()));
+}
+
+// Fills greedy_actions and the Q table of the FULL view.
+void FillFullView(const QTable& q, pb::Policy* policy) {
+  static constexpr char kLetters[] = {'N', 'E', 'S', 'W'};
+  pb::QTable* table = policy->mutable_q_table();
+  table->set_num_states(q.num_states());
+  table->mutable_values()->Assign(q.values().begin(), q.values().end());
+  std::string greedy;
+  for (const Action a : q.GreedyActions()) greedy.push_back(kLetters[a]);
+  policy->set_greedy_actions(std::move(greedy));
+}
+
+}  // namespace
+
+grpc::Status ToGrpc(const absl::Status& status) {
+  if (status.ok()) return grpc::Status::OK;
+  return grpc::Status(static_cast<grpc::StatusCode>(status.code()), std::string(status.message()));
+}
+
+grpc::Status PolicyReuseService::Admit(grpc::ServerContext* context) const {
+  if (shutting_down_.load()) {
+    return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is shutting down");
+  }
+  if (options_.auth_token.empty()) return grpc::Status::OK;
+  const auto& metadata = context->client_metadata();
+  const auto it = metadata.find("authorization");
+  const std::string expected = absl::StrCat("Bearer ", options_.auth_token);
+  if (it == metadata.end() || std::string(it->second.data(), it->second.size()) != expected) {
+    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                        "missing or wrong 'authorization: Bearer <token>' metadata");
+  }
+  return grpc::Status::OK;
+}
+
+// --- Domains ---
+
+grpc::Status PolicyReuseService::CreateDomain(grpc::ServerContext* context,
+                                              const pb::CreateDomainRequest* request,
+                                              pb::Domain* response) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  if (auto s = ValidateId("domain_id", request->domain_id()); !s.ok()) return ToGrpc(s);
+  const std::string& text = request->domain().map_text();
+  if (text.size() > kMaxMapBytes) {
+    return ToGrpc(absl::InvalidArgumentError(
+        absl::StrCat("domain.map_text is ", text.size(), " bytes; at most ", kMaxMapBytes)));
+  }
+  auto map = GridMap::Parse(text);
+  if (!map.ok()) return ToGrpc(WithField("domain.map_text", map.status()));
+  pb::Domain domain;
+  domain.set_name(DomainName(request->domain_id()));
+  domain.set_map_text(map->ToText());
+  domain.set_width(map->width());
+  domain.set_height(map->height());
+  domain.set_num_states(map->num_cells());
+  *domain.mutable_create_time() = TimeUtil::GetCurrentTime();
+  if (auto s = store_.CreateDomain(domain); !s.ok()) return ToGrpc(s);
+  *response = std::move(domain);
+  return grpc::Status::OK;
+}
+
+grpc::Status PolicyReuseService::GetDomain(grpc::ServerContext* context,
+                                           const pb::GetDomainRequest* request,
+                                           pb::Domain* response) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  auto id = ParseDomainName("name", request->name());
+  if (!id.ok()) return ToGrpc(id.status());
+  auto domain = store_.GetDomain(*id);
+  if (!domain.ok()) return ToGrpc(domain.status());
+  *response = *std::move(domain);
+  return grpc::Status::OK;
+}
+
+grpc::Status PolicyReuseService::ListDomains(grpc::ServerContext* context,
+                                             const pb::ListDomainsRequest* request,
+                                             pb::ListDomainsResponse* response) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  auto size = PageSize(request->page_size());
+  if (!size.ok()) return ToGrpc(size.status());
+  auto after = DecodePageToken(request->page_token());
+  if (!after.ok()) return ToGrpc(after.status());
+  auto page = store_.ListDomains(*size, *after);
+  if (!page.ok()) return ToGrpc(page.status());
+  for (auto& d : page->items) *response->add_domains() = std::move(d);
+  response->set_next_page_token(EncodePageToken(page->next_key));
+  return grpc::Status::OK;
+}
+
+grpc::Status PolicyReuseService::DeleteDomain(grpc::ServerContext* context,
+                                              const pb::DeleteDomainRequest* request,
+                                              google::protobuf::Empty*) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  auto id = ParseDomainName("name", request->name());
+  if (!id.ok()) return ToGrpc(id.status());
+  return ToGrpc(store_.DeleteDomain(*id));
+}
+
+// --- Policies ---
+
+grpc::Status PolicyReuseService::ImportPolicy(grpc::ServerContext* context,
+                                              const pb::ImportPolicyRequest* request,
+                                              pb::Policy* response) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  const pb::Policy& in = request->policy();
+  std::string policy_id = request->policy_id();
+  if (policy_id.empty()) {
+    absl::BitGen gen;
+    policy_id = absl::StrFormat("p-%012x", absl::Uniform<uint64_t>(gen) & 0xffffffffffffULL);
+  } else if (auto s = ValidateId("policy_id", policy_id); !s.ok()) {
+    return ToGrpc(s);
+  }
+  auto domain_id = ParseDomainName("policy.domain", in.domain());
+  if (!domain_id.ok()) return ToGrpc(domain_id.status());
+  auto domain = store_.GetDomain(*domain_id);
+  if (!domain.ok()) return ToGrpc(WithField("policy.domain", domain.status()));
+  auto map = GridMap::Parse(domain->map_text());
+  if (!map.ok()) return ToGrpc(absl::DataLossError("stored map is invalid"));
+  auto task = TaskFromProto("policy.task", in.task(), *map);
+  if (!task.ok()) return ToGrpc(task.status());
+  if (in.display_name().size() > 256) {
+    return ToGrpc(absl::InvalidArgumentError("policy.display_name is longer than 256 bytes"));
+  }
+  if (auto s = ValidateLabels("policy.labels", in.labels()); !s.ok()) return ToGrpc(s);
+  auto q = QTableFromProto("policy.q_table", in.q_table(), map->num_cells());
+  if (!q.ok()) return ToGrpc(q.status());
+
+  // The measured gain is a greedy test on the policy's own task, seeded so
+  // that importing the same table twice measures the same gain.
+  auto env = Environment::Create(*map, *task);
+  if (!env.ok()) return ToGrpc(env.status());
+  Rng rng = MakeRng(0, 0);
+  const GreedyTest test = TestGreedy(*env, *q, LearningParams{}, kPolicyTestTrials, rng);
+
+  pb::Policy policy;
+  policy.set_name(PolicyName(policy_id));
+  policy.set_domain(in.domain());
+  *policy.mutable_task() = in.task();
+  policy.set_display_name(in.display_name());
+  *policy.mutable_labels() = in.labels();
+  policy.set_measured_gain(test.mean_gain);
+  policy.set_num_states(q->num_states());
+  const std::string bytes = EncodeQTableBinary(*q);
+  policy.set_checksum(Crc32(bytes));
+  *policy.mutable_create_time() = TimeUtil::GetCurrentTime();
+  if (auto s = store_.InsertPolicy(policy, bytes); !s.ok()) return ToGrpc(s);
+  *response = std::move(policy);
+  return grpc::Status::OK;
+}
+
+grpc::Status PolicyReuseService::GetPolicy(grpc::ServerContext* context,
+                                           const pb::GetPolicyRequest* request,
+                                           pb::Policy* response) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  auto id = ParsePolicyName("name", request->name());
+  if (!id.ok()) return ToGrpc(id.status());
+  auto policy = store_.GetPolicy(*id);
+  if (!policy.ok()) return ToGrpc(policy.status());
+  if (request->view() == pb::FULL) {
+    if (static_cast<int64_t>(policy->num_states()) * kNumActions > options_.max_inline_values) {
+      return ToGrpc(absl::FailedPreconditionError(
+          absl::StrCat(policy->name(), " has ", policy->num_states(),
+                       " states, too many for the FULL view; use ExportPolicy, which streams")));
+    }
+    auto bytes = store_.GetPolicyTable(*id);
+    if (!bytes.ok()) return ToGrpc(bytes.status());
+    auto q = DecodeQTableBinary(*bytes);
+    if (!q.ok()) return ToGrpc(absl::DataLossError(q.status().message()));
+    FillFullView(*q, &*policy);
+  }
+  *response = *std::move(policy);
+  return grpc::Status::OK;
+}
+
+grpc::Status PolicyReuseService::ListPolicies(grpc::ServerContext* context,
+                                              const pb::ListPoliciesRequest* request,
+                                              pb::ListPoliciesResponse* response) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  auto size = PageSize(request->page_size());
+  if (!size.ok()) return ToGrpc(size.status());
+  auto after = DecodePageToken(request->page_token());
+  if (!after.ok()) return ToGrpc(after.status());
+  PolicyFilter filter;
+  if (!request->domain().empty()) {
+    auto id = ParseDomainName("domain", request->domain());
+    if (!id.ok()) return ToGrpc(id.status());
+    filter.domain_id = *id;
+  }
+  if (request->has_task() && request->task().goals_size() > 0) {
+    filter.goals_key = GoalsKey(request->task());
+  }
+  if (auto s = ValidateLabels("labels", request->labels()); !s.ok()) return ToGrpc(s);
+  filter.labels.insert(request->labels().begin(), request->labels().end());
+  auto page = store_.ListPolicies(filter, *size, *after);
+  if (!page.ok()) return ToGrpc(page.status());
+  for (auto& p : page->items) *response->add_policies() = std::move(p);
+  response->set_next_page_token(EncodePageToken(page->next_key));
+  return grpc::Status::OK;
+}
+
+grpc::Status PolicyReuseService::DeletePolicy(grpc::ServerContext* context,
+                                              const pb::DeletePolicyRequest* request,
+                                              google::protobuf::Empty*) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  auto id = ParsePolicyName("name", request->name());
+  if (!id.ok()) return ToGrpc(id.status());
+  return ToGrpc(store_.DeletePolicy(*id));
+}
+
+grpc::Status PolicyReuseService::ExportPolicy(
+    grpc::ServerContext* context, const pb::ExportPolicyRequest* request,
+    grpc::ServerWriter<pb::ExportPolicyResponse>* writer) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  auto id = ParsePolicyName("name", request->name());
+  if (!id.ok()) return ToGrpc(id.status());
+  if (request->format() != pb::EXPORT_FORMAT_UNSPECIFIED && request->format() != pb::BINARY &&
+      request->format() != pb::JSON) {
+    return ToGrpc(absl::InvalidArgumentError("format is not a known ExportFormat"));
+  }
+  auto policy = store_.GetPolicy(*id);
+  if (!policy.ok()) return ToGrpc(policy.status());
+  auto bytes = store_.GetPolicyTable(*id);
+  if (!bytes.ok()) return ToGrpc(bytes.status());
+  std::string data = *std::move(bytes);
+  if (request->format() == pb::JSON) {
+    auto q = DecodeQTableBinary(data);
+    if (!q.ok()) return ToGrpc(absl::DataLossError(q.status().message()));
+    data = EncodeQTableJson(*q);
+  }
+  constexpr size_t kChunk = 64 * 1024;
+  size_t offset = 0;
+  do {
+    pb::ExportPolicyResponse chunk;
+    if (offset == 0) *chunk.mutable_policy() = *policy;
+    const size_t n = std::min(kChunk, data.size() - offset);
+    chunk.set_data(data.substr(offset, n));
+    offset += n;
+    if (!writer->Write(chunk)) return grpc::Status(grpc::StatusCode::CANCELLED, "client went away");
+  } while (offset < data.size());
+  return grpc::Status::OK;
+}
+
+// --- Jobs ---
+
+grpc::Status PolicyReuseService::SubmitTask(grpc::ServerContext* context,
+                                            const pb::SubmitTaskRequest* request,
+                                            pb::Job* response) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  if (!request->has_spec()) return ToGrpc(absl::InvalidArgumentError("spec is required"));
+  if (request->request_id().size() > 128) {
+    return ToGrpc(absl::InvalidArgumentError("request_id is longer than 128 bytes"));
+  }
+  auto spec = NormalizeJobSpec(request->spec(), store_);
+  if (!spec.ok()) return ToGrpc(spec.status());
+  auto job = scheduler_.Submit(*spec, request->request_id());
+  if (!job.ok()) return ToGrpc(job.status());
+  *response = *std::move(job);
+  return grpc::Status::OK;
+}
+
+grpc::Status PolicyReuseService::GetJob(grpc::ServerContext* context,
+                                        const pb::GetJobRequest* request, pb::Job* response) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  auto id = ParseJobName("name", request->name());
+  if (!id.ok()) return ToGrpc(id.status());
+  auto job = store_.GetJob(*id);
+  if (!job.ok()) return ToGrpc(job.status());
+  *response = *std::move(job);
+  return grpc::Status::OK;
+}
+
+grpc::Status PolicyReuseService::ListJobs(grpc::ServerContext* context,
+                                          const pb::ListJobsRequest* request,
+                                          pb::ListJobsResponse* response) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  auto size = PageSize(request->page_size());
+  if (!size.ok()) return ToGrpc(size.status());
+  auto after = DecodePageToken(request->page_token());
+  if (!after.ok()) return ToGrpc(after.status());
+  if (!pb::JobState_IsValid(request->state())) {
+    return ToGrpc(absl::InvalidArgumentError("state is not a known JobState"));
+  }
+  auto page = store_.ListJobs(request->state(), *size, *after);
+  if (!page.ok()) return ToGrpc(page.status());
+  for (auto& j : page->items) *response->add_jobs() = std::move(j);
+  response->set_next_page_token(EncodePageToken(page->next_key));
+  return grpc::Status::OK;
+}
+
+grpc::Status PolicyReuseService::CancelJob(grpc::ServerContext* context,
+                                           const pb::CancelJobRequest* request, pb::Job* response) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  auto id = ParseJobName("name", request->name());
+  if (!id.ok()) return ToGrpc(id.status());
+  auto job = scheduler_.Cancel(*id);
+  if (!job.ok()) return ToGrpc(job.status());
+  *response = *std::move(job);
+  return grpc::Status::OK;
+}
+
+grpc::Status PolicyReuseService::WatchJob(grpc::ServerContext* context,
+                                          const pb::WatchJobRequest* request,
+                                          grpc::ServerWriter<pb::JobEvent>* writer) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  auto id = ParseJobName("name", request->name());
+  if (!id.ok()) return ToGrpc(id.status());
+  if (request->after_sequence() < 0) {
+    return ToGrpc(absl::InvalidArgumentError(absl::StrCat(
+        "after_sequence is ", request->after_sequence(), "; it must not be negative")));
+  }
+  if (auto job = store_.GetJob(*id); !job.ok()) return ToGrpc(job.status());
+  int64_t after = request->after_sequence();
+  const auto send = [&](const std::vector<pb::JobEvent>& events) {
+    for (const pb::JobEvent& e : events) {
+      if (!writer->Write(e)) return false;
+      after = e.sequence();
+    }
+    return true;
+  };
+  for (;;) {
+    if (shutting_down_.load()) {
+      return grpc::Status(
+          grpc::StatusCode::UNAVAILABLE,
+          absl::StrCat("the server is shutting down; resume with after_sequence=", after));
+    }
+    if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "watch cancelled");
+    std::vector<pb::JobEvent> events;
+    if (std::shared_ptr<JobStream> live = streams_.Find(*id)) {
+      JobStream::Batch batch = live->Next(after, kEventBatch, absl::Milliseconds(200));
+      // A finished stream's events are all in the store, as are those that
+      // have left its window: both cases read on from the store below.
+      if (!batch.finished && !batch.read_store) {
+        if (!send(batch.events))
+          return grpc::Status(grpc::StatusCode::CANCELLED, "client went away");
+        continue;
+      }
+    }
+    auto stored = store_.ReadEvents(*id, after, kEventBatch);
+    if (!stored.ok()) return ToGrpc(stored.status());
+    if (!send(*stored)) return grpc::Status(grpc::StatusCode::CANCELLED, "client went away");
+    if (static_cast<int>(stored->size()) == kEventBatch) continue;
+    auto job = store_.GetJob(*id);
+    if (!job.ok()) return ToGrpc(job.status());
+    if (IsTerminal(job->state()) && job->last_sequence() <= after) return grpc::Status::OK;
+    if (stored->empty() && !streams_.Find(*id)) absl::SleepFor(absl::Milliseconds(50));
+  }
+}
+
+}  // namespace policy_reuse::server

@@ -1,0 +1,81 @@
+// A thin RAII layer over the SQLite C API: connections, prepared statements,
+// and errors as absl::Status. Nothing here knows the schema.
+#ifndef POLICY_REUSE_SERVER_SQLITE_H_
+#define POLICY_REUSE_SERVER_SQLITE_H_
+
+#include <sqlite3.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+
+namespace policy_reuse::server {
+
+class Statement;
+
+class Connection {
+ public:
+  // Opens (creating if needed) `path` in WAL mode with foreign keys on and a
+  // busy timeout, so a reader never sees `database is locked`.
+  static absl::StatusOr<std::unique_ptr<Connection>> Open(const std::string& path);
+  ~Connection();
+  Connection(const Connection&) = delete;
+  Connection& operator=(const Connection&) = delete;
+
+  // Runs one or more statements that take no parameters.
+  absl::Status Exec(absl::string_view sql);
+  absl::StatusOr<Statement> Prepare(absl::string_view sql);
+  int64_t LastInsertRowId() const;
+  int Changes() const;
+  sqlite3* raw() { return db_; }
+
+ private:
+  explicit Connection(sqlite3* db) : db_(db) {}
+  sqlite3* db_;
+};
+
+// A prepared statement. Bind indexes count from 1; column indexes from 0.
+class Statement {
+ public:
+  Statement(Statement&& other) noexcept : stmt_(other.stmt_), db_(other.db_) {
+    other.stmt_ = nullptr;
+  }
+  Statement& operator=(Statement&&) = delete;
+  ~Statement();
+
+  Statement& Bind(int index, int64_t value);
+  Statement& Bind(int index, double value);
+  Statement& Bind(int index, absl::string_view text);
+  Statement& BindBlob(int index, absl::string_view bytes);
+  Statement& BindNull(int index);
+
+  // True while a row is available; false at the end.
+  absl::StatusOr<bool> Step();
+  // Steps a statement that returns no rows.
+  absl::Status Run();
+  void Reset();
+
+  int64_t ColumnInt(int i) const;
+  double ColumnDouble(int i) const;
+  std::string ColumnText(int i) const;
+  std::string ColumnBlob(int i) const;
+  bool ColumnIsNull(int i) const;
+
+ private:
+  friend class Connection;
+  Statement(sqlite3_stmt* stmt, sqlite3* db) : stmt_(stmt), db_(db) {}
+  sqlite3_stmt* stmt_;
+  sqlite3* db_;
+};
+
+// Maps a SQLite result code to a status; constraint violations become
+// ALREADY_EXISTS or FAILED_PRECONDITION so callers can pass them on.
+absl::Status SqliteError(sqlite3* db, int rc, absl::string_view what);
+
+}  // namespace policy_reuse::server
+
+#endif  // POLICY_REUSE_SERVER_SQLITE_H_
