@@ -1,0 +1,8 @@
+# Unit and behaviour tests of the learning core (common/).
+add_executable(pr_core_tests
+  environment_test.cc
+  grid_map_test.cc
+)
+target_link_libraries(pr_core_tests PRIVATE pr_core GTest::gtest_main GTest::gmock
+  absl::strings nlohmann_json::nlohmann_json)
+gtest_discover_tests(pr_core_tests DISCOVERY_TIMEOUT 60)
