@@ -1,7 +1,9 @@
 # Unit and behaviour tests of the learning core (common/).
 add_executable(pr_core_tests
   environment_test.cc
+  exploration_test.cc
   grid_map_test.cc
+  q_learning_test.cc
 )
 target_link_libraries(pr_core_tests PRIVATE pr_core GTest::gtest_main GTest::gmock
   absl::strings nlohmann_json::nlohmann_json)
