@@ -3,6 +3,8 @@ add_executable(pr_core_tests
   environment_test.cc
   exploration_test.cc
   grid_map_test.cc
+  policy_codec_test.cc
+  policy_reuse_test.cc
   q_learning_test.cc
 )
 target_link_libraries(pr_core_tests PRIVATE pr_core GTest::gtest_main GTest::gmock
