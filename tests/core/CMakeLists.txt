@@ -1,8 +1,10 @@
 # Unit and behaviour tests of the learning core (common/).
 add_executable(pr_core_tests
   environment_test.cc
+  experiment_test.cc
   exploration_test.cc
   grid_map_test.cc
+  paper_results_test.cc
   policy_codec_test.cc
   policy_reuse_test.cc
   q_learning_test.cc
