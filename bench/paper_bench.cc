@@ -1,7 +1,7 @@
-// Wall time of the whole experiment of prexperiment (without writing files)
-// on two threads (CPU time is that of the whole process, all threads):
-// learning the past policies, then Figures 1 and 3-6 with
+// Wall time of the whole experiment of prexperiment, without writing files,
+// on two threads: learning the past policies, then Figures 1 and 3-6 with
 // the paper's defaults (10 runs, K = 2000, a 1000-trial test every 100).
+// The CPU column is the whole process's, summed over its threads.
 #include <vector>
 
 #include "benchmark/benchmark.h"
