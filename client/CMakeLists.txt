@@ -1,0 +1,32 @@
+# prclient, the command-line client. It speaks only the public API in proto/:
+# no server or common/ code, so it shows what any other client can do.
+find_package(CLI11 CONFIG REQUIRED)
+
+add_library(prclient_lib STATIC
+  command_util.h
+  commands.h
+  commands_domains.cc
+  commands_jobs.cc
+  commands_policies.cc
+  commands_tasks.cc
+  connection.cc
+  describe.cc
+  errors.cc
+  files.cc
+  follow.cc
+  names.cc
+  output.cc
+  paging.h
+  progress.cc
+  qtable_file.cc
+  watch.cc
+)
+target_include_directories(prclient_lib PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(prclient_lib
+  PUBLIC pr_proto PkgConfig::GRPCPP CLI11::CLI11
+         absl::status absl::statusor absl::strings absl::str_format absl::time
+  PRIVATE nlohmann_json::nlohmann_json
+)
+
+add_executable(prclient main.cc)
+target_link_libraries(prclient PRIVATE prclient_lib)

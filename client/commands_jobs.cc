@@ -1,0 +1,105 @@
+// jobs list|get|cancel.
+#include <memory>
+
+#include "client/command_util.h"
+#include "client/commands.h"
+#include "client/connection.h"
+#include "client/describe.h"
+#include "client/errors.h"
+#include "client/exit_codes.h"
+#include "client/names.h"
+#include "client/paging.h"
+
+namespace prclient {
+namespace {
+
+namespace pb = ::policyreuse::v1;
+
+struct JobFlags {
+  std::string job;
+  std::string state;
+  PageFlags pages;
+};
+
+int List(const GlobalOptions& globals, const JobFlags& flags) {
+  pb::ListJobsRequest filter;
+  if (!flags.state.empty()) {
+    absl::StatusOr<pb::JobState> state = ParseJobState(flags.state);
+    if (!state.ok()) return ReportLocalError(state.status());
+    filter.set_state(*state);
+  }
+  filter.set_page_size(flags.pages.page_size);
+  Connection connection(globals);
+  std::vector<pb::Job> jobs;
+  std::string next;
+  auto fetch = [&](const std::string& token, std::vector<pb::Job>* out, std::string* next_out) {
+    pb::ListJobsRequest request = filter;
+    request.set_page_token(token);
+    pb::ListJobsResponse response;
+    auto context = connection.CallContext();
+    grpc::Status status = connection.stub().ListJobs(context.get(), request, &response);
+    out->insert(out->end(), response.jobs().begin(), response.jobs().end());
+    *next_out = response.next_page_token();
+    return status;
+  };
+  if (grpc::Status s = FetchPages(flags.pages, fetch, &jobs, &next); !s.ok()) {
+    return ReportRpcError(s);
+  }
+  PrintList(globals, jobs, next, PrintJobsTable);
+  return kExitOk;
+}
+
+int Get(const GlobalOptions& globals, const JobFlags& flags) {
+  absl::StatusOr<std::string> name = NormalizeName(kJobs, flags.job);
+  if (!name.ok()) return ReportLocalError(name.status());
+  Connection connection(globals);
+  pb::GetJobRequest request;
+  request.set_name(*name);
+  pb::Job job;
+  auto context = connection.CallContext();
+  if (grpc::Status s = connection.stub().GetJob(context.get(), request, &job); !s.ok()) {
+    return ReportRpcError(s);
+  }
+  PrintOne(globals, job, [&](std::ostream& out) { PrintJobDetails(out, job); });
+  return kExitOk;
+}
+
+int Cancel(const GlobalOptions& globals, const JobFlags& flags) {
+  absl::StatusOr<std::string> name = NormalizeName(kJobs, flags.job);
+  if (!name.ok()) return ReportLocalError(name.status());
+  Connection connection(globals);
+  pb::CancelJobRequest request;
+  request.set_name(*name);
+  pb::Job job;
+  auto context = connection.CallContext();
+  if (grpc::Status s = connection.stub().CancelJob(context.get(), request, &job); !s.ok()) {
+    return ReportRpcError(s);
+  }
+  PrintOne(globals, job,
+           [&](std::ostream& out) { out << job.name() << ": " << StateName(job.state()) << '\n'; });
+  return kExitOk;
+}
+
+}  // namespace
+
+void AddJobCommands(CLI::App& app, const GlobalOptions& globals, Action& action) {
+  auto flags = std::make_shared<JobFlags>();
+  CLI::App* jobs = app.add_subcommand("jobs", "Runs of Policy Reuse (see also submit-task, watch)");
+  jobs->require_subcommand(1);
+
+  CLI::App* list = jobs->add_subcommand("list", "List jobs");
+  list->add_option("--state", flags->state,
+                   "Only jobs in this state: queued, running, succeeded, failed or cancelled");
+  flags->pages.Register(*list);
+  SetAction(list, action, [&globals, flags] { return List(globals, *flags); });
+
+  CLI::App* get = jobs->add_subcommand("get", "Show a job: its spec, progress and result");
+  get->add_option("JOB", flags->job, "ID or jobs/ID")->required();
+  SetAction(get, action, [&globals, flags] { return Get(globals, *flags); });
+
+  CLI::App* cancel = jobs->add_subcommand("cancel", "Cancel a queued or running job");
+  cancel->add_option("JOB", flags->job, "ID or jobs/ID")->required();
+  SetAction(cancel, action, [&globals, flags] { return Cancel(globals, *flags); });
+}
+
+}  // namespace prclient

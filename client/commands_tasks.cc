@@ -1,0 +1,200 @@
+// submit-task and watch: starting a job and following it to its end.
+#include <memory>
+
+#include "client/command_util.h"
+#include "client/commands.h"
+#include "client/connection.h"
+#include "client/errors.h"
+#include "client/exit_codes.h"
+#include "client/follow.h"
+#include "client/names.h"
+
+namespace prclient {
+namespace {
+
+namespace pb = ::policyreuse::v1;
+
+// The JobSpec fields that are wrapper messages in the proto are set only
+// when their flag was given, so the server's defaults apply otherwise; that
+// is why each is paired with the CLI11 option that tells whether it was.
+struct SubmitFlags {
+  std::string domain;
+  std::vector<std::string> goals;
+  std::vector<std::string> candidates;
+  bool from_scratch = false;
+  int total_trials = 0;
+  int selection_trials = 0;
+  int reuse_trials = 0;
+  int horizon = 0;
+  double psi = 0;
+  double upsilon = 0;
+  double alpha = 0;
+  double gamma = 0;
+  uint64_t seed = 0;
+  bool skip_library = false;
+  std::string policy_id;
+  std::string display_name;
+  std::vector<std::string> labels;
+  std::string request_id;
+  bool follow = false;
+  int max_reconnects = 8;
+
+  CLI::Option* total_trials_opt = nullptr;
+  CLI::Option* selection_trials_opt = nullptr;
+  CLI::Option* reuse_trials_opt = nullptr;
+  CLI::Option* horizon_opt = nullptr;
+  CLI::Option* psi_opt = nullptr;
+  CLI::Option* upsilon_opt = nullptr;
+  CLI::Option* alpha_opt = nullptr;
+  CLI::Option* gamma_opt = nullptr;
+  CLI::Option* seed_opt = nullptr;
+};
+
+struct WatchFlags {
+  std::string job;
+  int64_t after = 0;
+  bool events = false;
+  int max_reconnects = 8;
+};
+
+absl::StatusOr<pb::JobSpec> BuildSpec(const SubmitFlags& flags) {
+  pb::JobSpec spec;
+  absl::StatusOr<std::string> domain = NormalizeName(kDomains, flags.domain);
+  if (!domain.ok()) return domain.status();
+  spec.set_domain(*domain);
+  absl::StatusOr<pb::Task> task = ParseTask(flags.goals);
+  if (!task.ok()) return task.status();
+  *spec.mutable_task() = *task;
+  for (const std::string& candidate : flags.candidates) {
+    absl::StatusOr<std::string> name = NormalizeName(kPolicies, candidate);
+    if (!name.ok()) return name.status();
+    spec.add_candidate_policies(*name);
+  }
+  spec.set_from_scratch(flags.from_scratch);
+  if (*flags.total_trials_opt) spec.mutable_total_trials()->set_value(flags.total_trials);
+  if (*flags.selection_trials_opt)
+    spec.mutable_selection_trials()->set_value(flags.selection_trials);
+  if (*flags.reuse_trials_opt) spec.mutable_reuse_trials()->set_value(flags.reuse_trials);
+  if (*flags.horizon_opt) spec.mutable_horizon()->set_value(flags.horizon);
+  if (*flags.psi_opt) spec.mutable_psi()->set_value(flags.psi);
+  if (*flags.upsilon_opt) spec.mutable_upsilon()->set_value(flags.upsilon);
+  if (*flags.alpha_opt) spec.mutable_alpha()->set_value(flags.alpha);
+  if (*flags.gamma_opt) spec.mutable_gamma()->set_value(flags.gamma);
+  if (*flags.seed_opt) spec.mutable_seed()->set_value(flags.seed);
+  spec.set_skip_library(flags.skip_library);
+  if (!flags.policy_id.empty()) {
+    absl::StatusOr<std::string> name = NormalizeName(kPolicies, flags.policy_id);
+    if (!name.ok()) return name.status();
+    spec.set_policy_id(IdOf(*name));
+  }
+  spec.set_policy_display_name(flags.display_name);
+  absl::StatusOr<std::map<std::string, std::string>> labels = ParseLabels(flags.labels);
+  if (!labels.ok()) return labels.status();
+  spec.mutable_policy_labels()->insert(labels->begin(), labels->end());
+  return spec;
+}
+
+int Submit(const GlobalOptions& globals, const SubmitFlags& flags) {
+  pb::SubmitTaskRequest request;
+  absl::StatusOr<pb::JobSpec> spec = BuildSpec(flags);
+  if (!spec.ok()) return ReportLocalError(spec.status());
+  *request.mutable_spec() = *std::move(spec);
+  request.set_request_id(flags.request_id);
+  Connection connection(globals);
+  pb::Job job;
+  auto context = connection.CallContext();
+  if (grpc::Status s = connection.stub().SubmitTask(context.get(), request, &job); !s.ok()) {
+    return ReportRpcError(s);
+  }
+  if (!flags.follow) {
+    PrintOne(globals, job, [&](std::ostream& out) { out << job.name() << '\n'; });
+    return kExitOk;
+  }
+  if (!globals.json()) std::cout << job.name() << " submitted" << std::endl;
+  FollowOptions follow;
+  follow.max_reconnects = flags.max_reconnects;
+  return FollowJob(connection, job.name(), follow);
+}
+
+int Watch(const GlobalOptions& globals, const WatchFlags& flags) {
+  absl::StatusOr<std::string> name = NormalizeName(kJobs, flags.job);
+  if (!name.ok()) return ReportLocalError(name.status());
+  Connection connection(globals);
+  FollowOptions follow;
+  follow.after_sequence = flags.after;
+  follow.events_json = flags.events;
+  follow.max_reconnects = flags.max_reconnects;
+  return FollowJob(connection, *name, follow);
+}
+
+}  // namespace
+
+void AddTaskCommands(CLI::App& app, const GlobalOptions& globals, Action& action) {
+  auto flags = std::make_shared<SubmitFlags>();
+  CLI::App* submit = app.add_subcommand(
+      "submit-task", "Learn a task by Policy Reuse (or from scratch) as a background job");
+  submit->add_option("--domain", flags->domain, "Domain of the task (ID or domains/ID)")
+      ->required();
+  submit->add_option("--goal", flags->goals, "A goal cell x,y (column,row); repeatable")
+      ->required()
+      ->allow_extra_args(false);
+  submit
+      ->add_option("--candidate", flags->candidates,
+                   "A library policy to choose from (ID or policies/ID); repeatable. "
+                   "Default: every policy of the domain")
+      ->allow_extra_args(false);
+  submit->add_flag("--from-scratch", flags->from_scratch,
+                   "Learn with epsilon-greedy Q-learning, reusing nothing");
+  flags->total_trials_opt =
+      submit->add_option("--total-trials", flags->total_trials, "K = K_s + K_r (default 2000)");
+  flags->selection_trials_opt = submit->add_option("--selection-trials", flags->selection_trials,
+                                                   "K_s, trials scoring candidates (default 100)");
+  flags->reuse_trials_opt =
+      submit->add_option("--reuse-trials", flags->reuse_trials,
+                         "K_r, trials reusing the chosen policy (default 1900)");
+  flags->horizon_opt =
+      submit->add_option("--horizon", flags->horizon, "H, steps per trial (default 100)");
+  flags->psi_opt = submit->add_option("--psi", flags->psi, "pi-reuse psi in [0,1] (default 1)");
+  flags->upsilon_opt = submit->add_option("--upsilon", flags->upsilon,
+                                          "pi-reuse decay of psi in [0,1] (default 0.95)");
+  flags->alpha_opt =
+      submit->add_option("--alpha", flags->alpha, "Learning rate in (0,1] (default 0.05)");
+  flags->gamma_opt =
+      submit->add_option("--gamma", flags->gamma, "Discount in [0,1] (default 0.95)");
+  flags->seed_opt =
+      submit->add_option("--seed", flags->seed, "Random seed (default: the server picks one)");
+  submit->add_flag("--skip-library", flags->skip_library,
+                   "Do not add the learned policy to the library");
+  submit->add_option("--policy-id", flags->policy_id,
+                     "Id of the learned policy (ID or policies/ID)");
+  submit->add_option("--display-name", flags->display_name, "Display name of the learned policy");
+  submit->add_option("--label", flags->labels, "Label key=value of the learned policy; repeatable")
+      ->allow_extra_args(false);
+  submit->add_option("--request-id", flags->request_id,
+                     "Idempotency key: resubmitting with it returns the first job");
+  submit->add_flag("-f,--follow", flags->follow,
+                   "Watch the job until it ends; exit 2 unless it SUCCEEDED");
+  submit
+      ->add_option("--max-reconnects", flags->max_reconnects,
+                   "With --follow: reconnect attempts in a row after a dropped stream")
+      ->capture_default_str();
+  SetAction(submit, action, [&globals, flags] { return Submit(globals, *flags); });
+
+  auto watch_flags = std::make_shared<WatchFlags>();
+  CLI::App* watch = app.add_subcommand(
+      "watch", "Follow a job's progress until it ends; exit 2 unless it SUCCEEDED");
+  watch->add_option("JOB", watch_flags->job, "ID or jobs/ID")->required();
+  watch
+      ->add_option("--after", watch_flags->after,
+                   "Show only events after this sequence number (0: from the start)")
+      ->check(CLI::NonNegativeNumber);
+  watch->add_flag("--events", watch_flags->events,
+                  "Print every event as one line of protobuf JSON instead of the progress display");
+  watch
+      ->add_option("--max-reconnects", watch_flags->max_reconnects,
+                   "Reconnect attempts in a row after a dropped stream")
+      ->capture_default_str();
+  SetAction(watch, action, [&globals, watch_flags] { return Watch(globals, *watch_flags); });
+}
+
+}  // namespace prclient

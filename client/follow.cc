@@ -1,0 +1,108 @@
+#include "client/follow.h"
+
+#include <unistd.h>
+
+#include <iostream>
+#include <memory>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "client/describe.h"
+#include "client/errors.h"
+#include "client/exit_codes.h"
+#include "client/output.h"
+#include "client/progress.h"
+#include "client/watch.h"
+
+namespace prclient {
+
+namespace pb = ::policyreuse::v1;
+
+namespace {
+
+// A stream that ends OK before the job does should not happen; a few extra
+// rounds cover a server that closes streams early (e.g. on drain).
+constexpr int kMaxEarlyEnds = 3;
+
+grpc::Status GetJob(Connection& connection, const std::string& name, pb::Job* job) {
+  pb::GetJobRequest request;
+  request.set_name(name);
+  auto context = connection.CallContext();
+  return connection.stub().GetJob(context.get(), request, job);
+}
+
+int TrialsTotal(const pb::Job& job) {
+  if (job.progress().trials_total() > 0) return job.progress().trials_total();
+  return job.spec().has_total_trials() ? job.spec().total_trials().value() : 0;
+}
+
+}  // namespace
+
+bool IsTerminal(pb::JobState state) {
+  return state == pb::SUCCEEDED || state == pb::FAILED || state == pb::CANCELLED;
+}
+
+int ExitCodeForJob(const pb::Job& job) {
+  return job.state() == pb::SUCCEEDED ? kExitOk : kExitJobUnsuccessful;
+}
+
+int FollowJob(Connection& connection, const std::string& name, const FollowOptions& options) {
+  pb::Job job;
+  if (grpc::Status s = GetJob(connection, name, &job); !s.ok()) return ReportRpcError(s);
+
+  const bool people = !options.events_json && !connection.options().json();
+  std::unique_ptr<ProgressDisplay> display;
+  if (people) {
+    ProgressDisplay::Options display_options;
+    display_options.live = isatty(STDOUT_FILENO) != 0;
+    display_options.trials_total = TrialsTotal(job);
+    display = std::make_unique<ProgressDisplay>(std::cout, display_options);
+  }
+
+  WatchOptions watch;
+  watch.after_sequence = options.after_sequence;
+  watch.max_reconnects = options.max_reconnects;
+  auto on_event = [&](const pb::JobEvent& event) {
+    watch.after_sequence = event.sequence();
+    if (options.events_json) {
+      std::cout << ToJsonLine(event) << '\n' << std::flush;
+    } else if (display != nullptr) {
+      display->OnEvent(event);
+    }
+  };
+  auto on_reconnect = [&](const Reconnect& r) {
+    const std::string note =
+        absl::StrCat("stream lost (", StatusCodeName(r.cause.error_code()), ": ",
+                     r.cause.error_message(), "); reconnecting after event ", r.after_sequence,
+                     " in ", absl::StrFormat("%.1f", r.delay.count() / 1000.0), "s (attempt ",
+                     r.attempt, " of ", watch.max_reconnects, ")");
+    // Stdout may be a JSON stream; the note is for a person.
+    if (display != nullptr) {
+      display->Note(note);
+    } else {
+      std::cerr << "prclient: " << note << std::endl;
+    }
+  };
+
+  for (int round = 0;; ++round) {
+    grpc::Status status = WatchEvents(connection, name, watch, on_event, on_reconnect);
+    if (display != nullptr) display->Finish();
+    if (!status.ok()) return ReportRpcError(status);
+    if (grpc::Status s = GetJob(connection, name, &job); !s.ok()) return ReportRpcError(s);
+    if (IsTerminal(job.state()) || round >= kMaxEarlyEnds) break;
+  }
+  if (!IsTerminal(job.state())) {
+    return ReportLocalError(absl::StrCat("the event stream of ", name, " ended while the job is ",
+                                         StateName(job.state())));
+  }
+
+  if (connection.options().json() && !options.events_json) {
+    std::cout << ToJson(job) << '\n';
+  } else if (people) {
+    std::cout << '\n';
+    PrintJobOutcome(std::cout, job);
+  }
+  return ExitCodeForJob(job);
+}
+
+}  // namespace prclient

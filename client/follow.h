@@ -1,0 +1,35 @@
+// Waiting for a job to end while showing its progress: `watch` and
+// `submit-task --follow`.
+#ifndef POLICY_REUSE_CLIENT_FOLLOW_H_
+#define POLICY_REUSE_CLIENT_FOLLOW_H_
+
+#include <cstdint>
+#include <string>
+
+#include "client/connection.h"
+#include "policyreuse/v1/policy_reuse.pb.h"
+
+namespace prclient {
+
+struct FollowOptions {
+  int64_t after_sequence = 0;
+  // Print every event as one JSON line on stdout instead of the progress
+  // display and outcome.
+  bool events_json = false;
+  int max_reconnects = 8;
+};
+
+bool IsTerminal(policyreuse::v1::JobState state);
+
+// Exit code for a job that has ended: 0 SUCCEEDED, 2 otherwise.
+int ExitCodeForJob(const policyreuse::v1::Job& job);
+
+// Streams `job` (a full "jobs/ID" name) until it ends, then prints its
+// outcome: the result block in table output, the final Job with --output
+// json (no progress then, so stdout stays one JSON document). Returns the
+// exit code: ExitCodeForJob, or 10 + code when an RPC fails.
+int FollowJob(Connection& connection, const std::string& job, const FollowOptions& options);
+
+}  // namespace prclient
+
+#endif  // POLICY_REUSE_CLIENT_FOLLOW_H_

@@ -1,0 +1,53 @@
+// prclient: the command-line client of the Policy Reuse service.
+//
+// Subcommands mirror the RPCs of proto/policyreuse/v1/policy_reuse.proto,
+// after kubectl and gh: `prclient RESOURCE VERB [ARGS]`, plus submit-task
+// and watch for the job workflow. Global flags may come before or after the
+// subcommand.
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "client/commands.h"
+#include "client/exit_codes.h"
+#include "client/options.h"
+
+int main(int argc, char** argv) {
+  prclient::GlobalOptions globals;
+  CLI::App app{"Command-line client of the Policy Reuse service.", "prclient"};
+  // Set before any subcommand exists: subcommands inherit both.
+  app.footer(prclient::kExitCodesHelp);
+  app.fallthrough();
+  app.require_subcommand(1);
+  app.set_help_all_flag("--help-all", "Show help for every subcommand");
+
+  app.add_option("-s,--server", globals.server, "Server address host:port")
+      ->envname("PRSERVER_ADDRESS")
+      ->capture_default_str();
+  app.add_option("-o,--output", globals.output, "table (for people) or json (protobuf JSON)")
+      ->check(CLI::IsMember({"table", "json"}))
+      ->capture_default_str();
+  app.add_option("--timeout", globals.timeout_seconds,
+                 "Seconds each call may take, 0 for no limit (watching is not limited)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  // No default shown: the help text must not print a secret from the
+  // environment.
+  app.add_option("--token", globals.token, "Bearer token sent as 'authorization' metadata")
+      ->envname("PRSERVER_TOKEN");
+
+  prclient::Action action;
+  prclient::AddTaskCommands(app, globals, action);
+  prclient::AddJobCommands(app, globals, action);
+  prclient::AddPolicyCommands(app, globals, action);
+  prclient::AddDomainCommands(app, globals, action);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help is a ParseError with exit code 0; every real one is a usage
+    // error, whatever number CLI11 gives it.
+    return app.exit(e) == 0 ? prclient::kExitOk : prclient::kExitLocalError;
+  }
+  if (!action) return prclient::kExitLocalError;  // Unreachable: a subcommand is required.
+  return action();
+}

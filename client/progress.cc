@@ -1,0 +1,126 @@
+#include "client/progress.h"
+
+#include <algorithm>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "client/describe.h"
+#include "client/output.h"
+
+namespace prclient {
+namespace {
+
+namespace pb = ::policyreuse::v1;
+
+constexpr int kBarWidth = 24;
+// Erases from the cursor to the end of the line, so a shorter redraw
+// leaves nothing of a longer one behind.
+constexpr char kClearToEol[] = "\x1b[K";
+
+std::string Bar(int done, int total) {
+  const int filled = std::clamp(done * kBarWidth / total, 0, kBarWidth);
+  return absl::StrCat("[", std::string(filled, '#'), std::string(kBarWidth - filled, '.'), "]");
+}
+
+}  // namespace
+
+ProgressDisplay::ProgressDisplay(std::ostream& out, Options options)
+    : out_(out), options_(options) {}
+
+void ProgressDisplay::OnEvent(const pb::JobEvent& event) {
+  switch (event.kind_case()) {
+    case pb::JobEvent::kStateChange: {
+      const pb::StateChange& change = event.state_change();
+      std::string line = absl::StrCat(event.job(), ": ", StateName(change.state()));
+      if (!change.reason().empty()) absl::StrAppend(&line, " (", change.reason(), ")");
+      // The job is over: leave the final progress line above the verdict.
+      if (change.state() == pb::SUCCEEDED || change.state() == pb::FAILED ||
+          change.state() == pb::CANCELLED) {
+        Finish();
+      }
+      Note(line);
+      break;
+    }
+    case pb::JobEvent::kTrial:
+      OnTrial(event.trial());
+      break;
+    case pb::JobEvent::kCandidateScored: {
+      const pb::CandidateScore& score = event.candidate_scored();
+      Note(absl::StrCat("candidate ", score.policy(), "  W=", FormatGain(score.similarity()), "  (",
+                        score.trials(), " trials)"));
+      break;
+    }
+    case pb::JobEvent::kSelected:
+      Note(absl::StrCat("selected ", event.selected().policy(),
+                        "  W=", FormatGain(event.selected().similarity())));
+      break;
+    case pb::JobEvent::kCompleted:
+    case pb::JobEvent::KIND_NOT_SET:
+      // The outcome is printed from the final Job; unknown kinds are
+      // events newer than this client and safe to skip.
+      break;
+  }
+}
+
+void ProgressDisplay::OnTrial(const pb::TrialEvent& trial) {
+  const bool changed = trial.phase() != phase_ || trial.candidate_policy() != candidate_;
+  phase_ = trial.phase();
+  candidate_ = trial.candidate_policy();
+  const bool last = options_.trials_total > 0 && trial.trial() >= options_.trials_total;
+  if (!options_.live) {
+    if (changed || last ||
+        (options_.plain_every > 0 && trial.trial() % options_.plain_every == 0)) {
+      out_ << StatusLine(trial) << '\n' << std::flush;
+    }
+    return;
+  }
+  const auto now = std::chrono::steady_clock::now();
+  if (!changed && !last && now - last_redraw_ < options_.redraw_interval) {
+    // Remembered so that a Note() redraws the freshest state.
+    last_line_ = StatusLine(trial);
+    return;
+  }
+  last_redraw_ = now;
+  last_line_ = StatusLine(trial);
+  out_ << '\r' << last_line_ << kClearToEol << std::flush;
+  live_line_shown_ = true;
+}
+
+std::string ProgressDisplay::StatusLine(const pb::TrialEvent& trial) const {
+  std::string line;
+  const int total = options_.trials_total;
+  if (options_.live && total > 0) {
+    absl::StrAppend(&line, Bar(trial.trial(), total), " ",
+                    absl::StrFormat("%3d%%", std::clamp(trial.trial() * 100 / total, 0, 100)),
+                    "  ");
+  } else if (!options_.live) {
+    line = "trial ";
+  }
+  absl::StrAppend(&line, trial.trial());
+  if (total > 0) absl::StrAppend(&line, "/", total);
+  absl::StrAppend(&line, "  ", PhaseName(trial.phase()));
+  if (!trial.candidate_policy().empty()) absl::StrAppend(&line, "  ", trial.candidate_policy());
+  absl::StrAppend(&line, "  gain ", FormatGain(trial.gain()), "  avg ",
+                  FormatGain(trial.average_gain()));
+  return line;
+}
+
+void ProgressDisplay::ClearLive() {
+  if (live_line_shown_) out_ << '\r' << kClearToEol;
+}
+
+void ProgressDisplay::Note(const std::string& line) {
+  ClearLive();
+  out_ << line << '\n';
+  if (live_line_shown_) out_ << last_line_ << kClearToEol;
+  out_ << std::flush;
+}
+
+void ProgressDisplay::Finish() {
+  if (!live_line_shown_) return;
+  // Show the final state of the line, which throttling may have skipped.
+  out_ << '\r' << last_line_ << kClearToEol << '\n' << std::flush;
+  live_line_shown_ = false;
+}
+
+}  // namespace prclient

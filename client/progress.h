@@ -1,0 +1,59 @@
+// Shows a job's events to a person while it runs.
+//
+// On a terminal ("live") one status line is redrawn in place with a
+// carriage return:
+//   [#########...............]  38%   760/2000  REUSE  policies/p1  gain 0.3585  avg 0.2101
+// When stdout is a file or pipe, redrawing would only make noise, so a plain
+// line is printed every `plain_every` trials and whenever the phase or the
+// reused candidate changes. Either way, state changes, each candidate's
+// similarity W_i and the selected policy get lines of their own as they
+// arrive.
+#ifndef POLICY_REUSE_CLIENT_PROGRESS_H_
+#define POLICY_REUSE_CLIENT_PROGRESS_H_
+
+#include <chrono>
+#include <ostream>
+#include <string>
+
+#include "policyreuse/v1/policy_reuse.pb.h"
+
+namespace prclient {
+
+class ProgressDisplay {
+ public:
+  struct Options {
+    bool live = false;
+    // K, for the bar and "done/total"; 0 when unknown (no bar).
+    int trials_total = 0;
+    int plain_every = 100;
+    // A job streams thousands of trials a second; redrawing for each would
+    // cost more than the job. Live redraws are at most this often, except
+    // at phase changes and the last trial.
+    std::chrono::milliseconds redraw_interval{100};
+  };
+
+  ProgressDisplay(std::ostream& out, Options options);
+
+  void OnEvent(const policyreuse::v1::JobEvent& event);
+  // A line of its own, e.g. "reconnecting", kept clear of the live line.
+  void Note(const std::string& line);
+  // Ends the live line so that what follows starts on a fresh one.
+  void Finish();
+
+ private:
+  void OnTrial(const policyreuse::v1::TrialEvent& trial);
+  std::string StatusLine(const policyreuse::v1::TrialEvent& trial) const;
+  void ClearLive();
+
+  std::ostream& out_;
+  Options options_;
+  bool live_line_shown_ = false;
+  std::string last_line_;
+  std::chrono::steady_clock::time_point last_redraw_{};
+  policyreuse::v1::Phase phase_ = policyreuse::v1::PHASE_UNSPECIFIED;
+  std::string candidate_;
+};
+
+}  // namespace prclient
+
+#endif  // POLICY_REUSE_CLIENT_PROGRESS_H_
