@@ -3,19 +3,20 @@
 // Each registers its subcommands and flags on `app`; when the command line
 // selects one of them, its callback stores in `action` what to run. main()
 // runs the action after parsing, so every flag, global ones given after the
-// subcommand included, has its value by then.
+// subcommand included, has its value by then, and the connection has been
+// set up from the global flags.
 #ifndef POLICY_REUSE_CLIENT_COMMANDS_H_
 #define POLICY_REUSE_CLIENT_COMMANDS_H_
 
 #include <CLI/CLI.hpp>
 #include <functional>
 
-#include "client/options.h"
+#include "client/connection.h"
 
 namespace prclient {
 
 // Runs the chosen command; returns the process exit code (exit_codes.h).
-using Action = std::function<int()>;
+using Action = std::function<int(Connection&)>;
 
 // Makes `run` the action when `command` is the one chosen.
 inline void SetAction(CLI::App* command, Action& action, Action run) {
@@ -23,13 +24,13 @@ inline void SetAction(CLI::App* command, Action& action, Action run) {
 }
 
 // submit-task and watch.
-void AddTaskCommands(CLI::App& app, const GlobalOptions& globals, Action& action);
+void AddTaskCommands(CLI::App& app, Action& action);
 // jobs list|get|cancel.
-void AddJobCommands(CLI::App& app, const GlobalOptions& globals, Action& action);
+void AddJobCommands(CLI::App& app, Action& action);
 // policies list|get|import|export|delete.
-void AddPolicyCommands(CLI::App& app, const GlobalOptions& globals, Action& action);
+void AddPolicyCommands(CLI::App& app, Action& action);
 // domains list|get|create|delete.
-void AddDomainCommands(CLI::App& app, const GlobalOptions& globals, Action& action);
+void AddDomainCommands(CLI::App& app, Action& action);
 
 }  // namespace prclient
 

@@ -23,8 +23,7 @@ struct DomainFlags {
   PageFlags pages;
 };
 
-int List(const GlobalOptions& globals, const DomainFlags& flags) {
-  Connection connection(globals);
+int List(Connection& connection, const DomainFlags& flags) {
   std::vector<pb::Domain> domains;
   std::string next;
   auto fetch = [&](const std::string& token, std::vector<pb::Domain>* out, std::string* next_out) {
@@ -41,14 +40,13 @@ int List(const GlobalOptions& globals, const DomainFlags& flags) {
   if (grpc::Status s = FetchPages(flags.pages, fetch, &domains, &next); !s.ok()) {
     return ReportRpcError(s);
   }
-  PrintList(globals, domains, next, PrintDomainsTable);
+  PrintList(connection.options(), domains, next, PrintDomainsTable);
   return kExitOk;
 }
 
-int Get(const GlobalOptions& globals, const DomainFlags& flags) {
+int Get(Connection& connection, const DomainFlags& flags) {
   absl::StatusOr<std::string> name = NormalizeName(kDomains, flags.domain);
   if (!name.ok()) return ReportLocalError(name.status());
-  Connection connection(globals);
   pb::GetDomainRequest request;
   request.set_name(*name);
   pb::Domain domain;
@@ -56,16 +54,16 @@ int Get(const GlobalOptions& globals, const DomainFlags& flags) {
   if (grpc::Status s = connection.stub().GetDomain(context.get(), request, &domain); !s.ok()) {
     return ReportRpcError(s);
   }
-  PrintOne(globals, domain, [&](std::ostream& out) { PrintDomainDetails(out, domain); });
+  PrintOne(connection.options(), domain,
+           [&](std::ostream& out) { PrintDomainDetails(out, domain); });
   return kExitOk;
 }
 
-int Create(const GlobalOptions& globals, const DomainFlags& flags) {
+int Create(Connection& connection, const DomainFlags& flags) {
   absl::StatusOr<std::string> name = NormalizeName(kDomains, flags.domain);
   if (!name.ok()) return ReportLocalError(name.status());
   absl::StatusOr<std::string> map = ReadFileOrStdin(flags.map_file);
   if (!map.ok()) return ReportLocalError(map.status());
-  Connection connection(globals);
   pb::CreateDomainRequest request;
   request.set_domain_id(IdOf(*name));
   request.mutable_domain()->set_map_text(*map);
@@ -74,14 +72,14 @@ int Create(const GlobalOptions& globals, const DomainFlags& flags) {
   if (grpc::Status s = connection.stub().CreateDomain(context.get(), request, &domain); !s.ok()) {
     return ReportRpcError(s);
   }
-  PrintOne(globals, domain, [&](std::ostream& out) { out << domain.name() << " created\n"; });
+  PrintOne(connection.options(), domain,
+           [&](std::ostream& out) { out << domain.name() << " created\n"; });
   return kExitOk;
 }
 
-int Delete(const GlobalOptions& globals, const DomainFlags& flags) {
+int Delete(Connection& connection, const DomainFlags& flags) {
   absl::StatusOr<std::string> name = NormalizeName(kDomains, flags.domain);
   if (!name.ok()) return ReportLocalError(name.status());
-  Connection connection(globals);
   pb::DeleteDomainRequest request;
   request.set_name(*name);
   google::protobuf::Empty empty;
@@ -89,24 +87,24 @@ int Delete(const GlobalOptions& globals, const DomainFlags& flags) {
   if (grpc::Status s = connection.stub().DeleteDomain(context.get(), request, &empty); !s.ok()) {
     return ReportRpcError(s);
   }
-  PrintOne(globals, empty, [&](std::ostream& out) { out << *name << " deleted\n"; });
+  PrintOne(connection.options(), empty, [&](std::ostream& out) { out << *name << " deleted\n"; });
   return kExitOk;
 }
 
 }  // namespace
 
-void AddDomainCommands(CLI::App& app, const GlobalOptions& globals, Action& action) {
+void AddDomainCommands(CLI::App& app, Action& action) {
   auto flags = std::make_shared<DomainFlags>();
   CLI::App* domains = app.add_subcommand("domains", "Grid maps that tasks are defined on");
   domains->require_subcommand(1);
 
   CLI::App* list = domains->add_subcommand("list", "List domains");
   flags->pages.Register(*list);
-  SetAction(list, action, [&globals, flags] { return List(globals, *flags); });
+  SetAction(list, action, [flags](Connection& c) { return List(c, *flags); });
 
   CLI::App* get = domains->add_subcommand("get", "Show a domain and its map");
   get->add_option("DOMAIN", flags->domain, "ID or domains/ID")->required();
-  SetAction(get, action, [&globals, flags] { return Get(globals, *flags); });
+  SetAction(get, action, [flags](Connection& c) { return Get(c, *flags); });
 
   CLI::App* create = domains->add_subcommand("create", "Create a domain from a map file");
   create
@@ -117,12 +115,12 @@ void AddDomainCommands(CLI::App& app, const GlobalOptions& globals, Action& acti
       ->add_option("--map-file", flags->map_file,
                    "Map text: one line per row, '#' wall, '.' free ('-' for stdin)")
       ->required();
-  SetAction(create, action, [&globals, flags] { return Create(globals, *flags); });
+  SetAction(create, action, [flags](Connection& c) { return Create(c, *flags); });
 
   CLI::App* del =
       domains->add_subcommand("delete", "Delete a domain (fails while policies or jobs use it)");
   del->add_option("DOMAIN", flags->domain, "ID or domains/ID")->required();
-  SetAction(del, action, [&globals, flags] { return Delete(globals, *flags); });
+  SetAction(del, action, [flags](Connection& c) { return Delete(c, *flags); });
 }
 
 }  // namespace prclient

@@ -21,7 +21,7 @@ struct JobFlags {
   PageFlags pages;
 };
 
-int List(const GlobalOptions& globals, const JobFlags& flags) {
+int List(Connection& connection, const JobFlags& flags) {
   pb::ListJobsRequest filter;
   if (!flags.state.empty()) {
     absl::StatusOr<pb::JobState> state = ParseJobState(flags.state);
@@ -29,7 +29,6 @@ int List(const GlobalOptions& globals, const JobFlags& flags) {
     filter.set_state(*state);
   }
   filter.set_page_size(flags.pages.page_size);
-  Connection connection(globals);
   std::vector<pb::Job> jobs;
   std::string next;
   auto fetch = [&](const std::string& token, std::vector<pb::Job>* out, std::string* next_out) {
@@ -45,14 +44,13 @@ int List(const GlobalOptions& globals, const JobFlags& flags) {
   if (grpc::Status s = FetchPages(flags.pages, fetch, &jobs, &next); !s.ok()) {
     return ReportRpcError(s);
   }
-  PrintList(globals, jobs, next, PrintJobsTable);
+  PrintList(connection.options(), jobs, next, PrintJobsTable);
   return kExitOk;
 }
 
-int Get(const GlobalOptions& globals, const JobFlags& flags) {
+int Get(Connection& connection, const JobFlags& flags) {
   absl::StatusOr<std::string> name = NormalizeName(kJobs, flags.job);
   if (!name.ok()) return ReportLocalError(name.status());
-  Connection connection(globals);
   pb::GetJobRequest request;
   request.set_name(*name);
   pb::Job job;
@@ -60,14 +58,13 @@ int Get(const GlobalOptions& globals, const JobFlags& flags) {
   if (grpc::Status s = connection.stub().GetJob(context.get(), request, &job); !s.ok()) {
     return ReportRpcError(s);
   }
-  PrintOne(globals, job, [&](std::ostream& out) { PrintJobDetails(out, job); });
+  PrintOne(connection.options(), job, [&](std::ostream& out) { PrintJobDetails(out, job); });
   return kExitOk;
 }
 
-int Cancel(const GlobalOptions& globals, const JobFlags& flags) {
+int Cancel(Connection& connection, const JobFlags& flags) {
   absl::StatusOr<std::string> name = NormalizeName(kJobs, flags.job);
   if (!name.ok()) return ReportLocalError(name.status());
-  Connection connection(globals);
   pb::CancelJobRequest request;
   request.set_name(*name);
   pb::Job job;
@@ -75,14 +72,14 @@ int Cancel(const GlobalOptions& globals, const JobFlags& flags) {
   if (grpc::Status s = connection.stub().CancelJob(context.get(), request, &job); !s.ok()) {
     return ReportRpcError(s);
   }
-  PrintOne(globals, job,
+  PrintOne(connection.options(), job,
            [&](std::ostream& out) { out << job.name() << ": " << StateName(job.state()) << '\n'; });
   return kExitOk;
 }
 
 }  // namespace
 
-void AddJobCommands(CLI::App& app, const GlobalOptions& globals, Action& action) {
+void AddJobCommands(CLI::App& app, Action& action) {
   auto flags = std::make_shared<JobFlags>();
   CLI::App* jobs = app.add_subcommand("jobs", "Runs of Policy Reuse (see also submit-task, watch)");
   jobs->require_subcommand(1);
@@ -91,15 +88,15 @@ void AddJobCommands(CLI::App& app, const GlobalOptions& globals, Action& action)
   list->add_option("--state", flags->state,
                    "Only jobs in this state: queued, running, succeeded, failed or cancelled");
   flags->pages.Register(*list);
-  SetAction(list, action, [&globals, flags] { return List(globals, *flags); });
+  SetAction(list, action, [flags](Connection& c) { return List(c, *flags); });
 
   CLI::App* get = jobs->add_subcommand("get", "Show a job: its spec, progress and result");
   get->add_option("JOB", flags->job, "ID or jobs/ID")->required();
-  SetAction(get, action, [&globals, flags] { return Get(globals, *flags); });
+  SetAction(get, action, [flags](Connection& c) { return Get(c, *flags); });
 
   CLI::App* cancel = jobs->add_subcommand("cancel", "Cancel a queued or running job");
   cancel->add_option("JOB", flags->job, "ID or jobs/ID")->required();
-  SetAction(cancel, action, [&globals, flags] { return Cancel(globals, *flags); });
+  SetAction(cancel, action, [flags](Connection& c) { return Cancel(c, *flags); });
 }
 
 }  // namespace prclient

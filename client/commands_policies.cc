@@ -37,7 +37,7 @@ struct PolicyFlags {
   bool out_given = false;
 };
 
-int List(const GlobalOptions& globals, const PolicyFlags& flags) {
+int List(Connection& connection, const PolicyFlags& flags) {
   pb::ListPoliciesRequest filter;
   if (!flags.domain.empty()) {
     absl::StatusOr<std::string> domain = NormalizeName(kDomains, flags.domain);
@@ -54,7 +54,6 @@ int List(const GlobalOptions& globals, const PolicyFlags& flags) {
   filter.mutable_labels()->insert(labels->begin(), labels->end());
   filter.set_page_size(flags.pages.page_size);
 
-  Connection connection(globals);
   std::vector<pb::Policy> policies;
   std::string next;
   auto fetch = [&](const std::string& token, std::vector<pb::Policy>* out, std::string* next_out) {
@@ -70,14 +69,13 @@ int List(const GlobalOptions& globals, const PolicyFlags& flags) {
   if (grpc::Status s = FetchPages(flags.pages, fetch, &policies, &next); !s.ok()) {
     return ReportRpcError(s);
   }
-  PrintList(globals, policies, next, PrintPoliciesTable);
+  PrintList(connection.options(), policies, next, PrintPoliciesTable);
   return kExitOk;
 }
 
-int Get(const GlobalOptions& globals, const PolicyFlags& flags) {
+int Get(Connection& connection, const PolicyFlags& flags) {
   absl::StatusOr<std::string> name = NormalizeName(kPolicies, flags.policy);
   if (!name.ok()) return ReportLocalError(name.status());
-  Connection connection(globals);
   pb::GetPolicyRequest request;
   request.set_name(*name);
   request.set_view(flags.full ? pb::FULL : pb::BASIC);
@@ -86,7 +84,7 @@ int Get(const GlobalOptions& globals, const PolicyFlags& flags) {
   if (grpc::Status s = connection.stub().GetPolicy(context.get(), request, &policy); !s.ok()) {
     return ReportRpcError(s);
   }
-  PrintOne(globals, policy, [&](std::ostream& out) {
+  PrintOne(connection.options(), policy, [&](std::ostream& out) {
     // The map is only needed to draw the greedy policy on; without it the
     // letters are shown as they are.
     pb::Domain domain;
@@ -102,7 +100,7 @@ int Get(const GlobalOptions& globals, const PolicyFlags& flags) {
   return kExitOk;
 }
 
-int Import(const GlobalOptions& globals, const PolicyFlags& flags) {
+int Import(Connection& connection, const PolicyFlags& flags) {
   pb::ImportPolicyRequest request;
   pb::Policy& policy = *request.mutable_policy();
   absl::StatusOr<std::string> domain = NormalizeName(kDomains, flags.domain);
@@ -127,20 +125,19 @@ int Import(const GlobalOptions& globals, const PolicyFlags& flags) {
     return ReportLocalError(absl::StrCat(flags.file, ": ", table.status().message()));
   *policy.mutable_q_table() = *std::move(table);
 
-  Connection connection(globals);
   pb::Policy imported;
   auto context = connection.CallContext();
   if (grpc::Status s = connection.stub().ImportPolicy(context.get(), request, &imported); !s.ok()) {
     return ReportRpcError(s);
   }
-  PrintOne(globals, imported, [&](std::ostream& out) {
+  PrintOne(connection.options(), imported, [&](std::ostream& out) {
     out << imported.name() << " imported (measured gain " << FormatGain(imported.measured_gain())
         << ")\n";
   });
   return kExitOk;
 }
 
-int Export(const GlobalOptions& globals, const PolicyFlags& flags) {
+int Export(Connection& connection, const PolicyFlags& flags) {
   absl::StatusOr<std::string> name = NormalizeName(kPolicies, flags.policy);
   if (!name.ok()) return ReportLocalError(name.status());
   const bool json = flags.format == "json";
@@ -149,7 +146,6 @@ int Export(const GlobalOptions& globals, const PolicyFlags& flags) {
         "refusing to write a binary Q table to a terminal; use --out PATH, --out - or "
         "--format json");
   }
-  Connection connection(globals);
   pb::ExportPolicyRequest request;
   request.set_name(*name);
   request.set_format(json ? pb::JSON : pb::BINARY);
@@ -173,17 +169,16 @@ int Export(const GlobalOptions& globals, const PolicyFlags& flags) {
   }
   if (absl::Status s = WriteFileOrStdout(flags.out, data); !s.ok()) return ReportLocalError(s);
   if (flags.out == "-") return kExitOk;
-  PrintOne(globals, policy, [&](std::ostream& out) {
+  PrintOne(connection.options(), policy, [&](std::ostream& out) {
     out << "wrote " << policy.name() << " to " << flags.out << " (" << table->num_states()
         << " states, " << flags.format << ", " << data.size() << " bytes)\n";
   });
   return kExitOk;
 }
 
-int Delete(const GlobalOptions& globals, const PolicyFlags& flags) {
+int Delete(Connection& connection, const PolicyFlags& flags) {
   absl::StatusOr<std::string> name = NormalizeName(kPolicies, flags.policy);
   if (!name.ok()) return ReportLocalError(name.status());
-  Connection connection(globals);
   pb::DeletePolicyRequest request;
   request.set_name(*name);
   google::protobuf::Empty empty;
@@ -191,13 +186,13 @@ int Delete(const GlobalOptions& globals, const PolicyFlags& flags) {
   if (grpc::Status s = connection.stub().DeletePolicy(context.get(), request, &empty); !s.ok()) {
     return ReportRpcError(s);
   }
-  PrintOne(globals, empty, [&](std::ostream& out) { out << *name << " deleted\n"; });
+  PrintOne(connection.options(), empty, [&](std::ostream& out) { out << *name << " deleted\n"; });
   return kExitOk;
 }
 
 }  // namespace
 
-void AddPolicyCommands(CLI::App& app, const GlobalOptions& globals, Action& action) {
+void AddPolicyCommands(CLI::App& app, Action& action) {
   auto flags = std::make_shared<PolicyFlags>();
   CLI::App* policies = app.add_subcommand("policies", "The library of learned policies");
   policies->require_subcommand(1);
@@ -209,14 +204,14 @@ void AddPolicyCommands(CLI::App& app, const GlobalOptions& globals, Action& acti
   list->add_option("--label", flags->labels, "Only policies with this label; repeatable")
       ->allow_extra_args(false);
   flags->pages.Register(*list);
-  SetAction(list, action, [&globals, flags] { return List(globals, *flags); });
+  SetAction(list, action, [flags](Connection& c) { return List(c, *flags); });
 
   CLI::App* get = policies->add_subcommand("get", "Show a policy");
   get->add_option("POLICY", flags->policy, "ID or policies/ID")->required();
   get->add_flag("--full", flags->full,
                 "Also fetch the Q table and greedy actions (drawn on the map in table output; "
                 "the values themselves only in --output json)");
-  SetAction(get, action, [&globals, flags] { return Get(globals, *flags); });
+  SetAction(get, action, [flags](Connection& c) { return Get(c, *flags); });
 
   CLI::App* import = policies->add_subcommand("import", "Add a Q table file to the library");
   import->add_option("--domain", flags->domain, "Domain of the policy (ID or domains/ID)")
@@ -232,7 +227,7 @@ void AddPolicyCommands(CLI::App& app, const GlobalOptions& globals, Action& acti
   import->add_option("--display-name", flags->display_name, "Display name");
   import->add_option("--label", flags->labels, "Label key=value; repeatable")
       ->allow_extra_args(false);
-  SetAction(import, action, [&globals, flags] { return Import(globals, *flags); });
+  SetAction(import, action, [flags](Connection& c) { return Import(c, *flags); });
 
   CLI::App* exp = policies->add_subcommand("export", "Download a policy's Q table");
   exp->add_option("POLICY", flags->policy, "ID or policies/ID")->required();
@@ -242,11 +237,11 @@ void AddPolicyCommands(CLI::App& app, const GlobalOptions& globals, Action& acti
   exp->add_option("--out", flags->out, "File to write, or '-' for stdout")
       ->capture_default_str()
       ->each([flags](const std::string&) { flags->out_given = true; });
-  SetAction(exp, action, [&globals, flags] { return Export(globals, *flags); });
+  SetAction(exp, action, [flags](Connection& c) { return Export(c, *flags); });
 
   CLI::App* del = policies->add_subcommand("delete", "Remove a policy from the library");
   del->add_option("POLICY", flags->policy, "ID or policies/ID")->required();
-  SetAction(del, action, [&globals, flags] { return Delete(globals, *flags); });
+  SetAction(del, action, [flags](Connection& c) { return Delete(c, *flags); });
 }
 
 }  // namespace prclient

@@ -94,32 +94,30 @@ absl::StatusOr<pb::JobSpec> BuildSpec(const SubmitFlags& flags) {
   return spec;
 }
 
-int Submit(const GlobalOptions& globals, const SubmitFlags& flags) {
+int Submit(Connection& connection, const SubmitFlags& flags) {
   pb::SubmitTaskRequest request;
   absl::StatusOr<pb::JobSpec> spec = BuildSpec(flags);
   if (!spec.ok()) return ReportLocalError(spec.status());
   *request.mutable_spec() = *std::move(spec);
   request.set_request_id(flags.request_id);
-  Connection connection(globals);
   pb::Job job;
   auto context = connection.CallContext();
   if (grpc::Status s = connection.stub().SubmitTask(context.get(), request, &job); !s.ok()) {
     return ReportRpcError(s);
   }
   if (!flags.follow) {
-    PrintOne(globals, job, [&](std::ostream& out) { out << job.name() << '\n'; });
+    PrintOne(connection.options(), job, [&](std::ostream& out) { out << job.name() << '\n'; });
     return kExitOk;
   }
-  if (!globals.json()) std::cout << job.name() << " submitted" << std::endl;
+  if (!connection.options().json()) std::cout << job.name() << " submitted" << std::endl;
   FollowOptions follow;
   follow.max_reconnects = flags.max_reconnects;
   return FollowJob(connection, job.name(), follow);
 }
 
-int Watch(const GlobalOptions& globals, const WatchFlags& flags) {
+int Watch(Connection& connection, const WatchFlags& flags) {
   absl::StatusOr<std::string> name = NormalizeName(kJobs, flags.job);
   if (!name.ok()) return ReportLocalError(name.status());
-  Connection connection(globals);
   FollowOptions follow;
   follow.after_sequence = flags.after;
   follow.events_json = flags.events;
@@ -129,7 +127,7 @@ int Watch(const GlobalOptions& globals, const WatchFlags& flags) {
 
 }  // namespace
 
-void AddTaskCommands(CLI::App& app, const GlobalOptions& globals, Action& action) {
+void AddTaskCommands(CLI::App& app, Action& action) {
   auto flags = std::make_shared<SubmitFlags>();
   CLI::App* submit = app.add_subcommand(
       "submit-task", "Learn a task by Policy Reuse (or from scratch) as a background job");
@@ -178,7 +176,7 @@ void AddTaskCommands(CLI::App& app, const GlobalOptions& globals, Action& action
       ->add_option("--max-reconnects", flags->max_reconnects,
                    "With --follow: reconnect attempts in a row after a dropped stream")
       ->capture_default_str();
-  SetAction(submit, action, [&globals, flags] { return Submit(globals, *flags); });
+  SetAction(submit, action, [flags](Connection& c) { return Submit(c, *flags); });
 
   auto watch_flags = std::make_shared<WatchFlags>();
   CLI::App* watch = app.add_subcommand(
@@ -194,7 +192,7 @@ void AddTaskCommands(CLI::App& app, const GlobalOptions& globals, Action& action
       ->add_option("--max-reconnects", watch_flags->max_reconnects,
                    "Reconnect attempts in a row after a dropped stream")
       ->capture_default_str();
-  SetAction(watch, action, [&globals, watch_flags] { return Watch(globals, *watch_flags); });
+  SetAction(watch, action, [watch_flags](Connection& c) { return Watch(c, *watch_flags); });
 }
 
 }  // namespace prclient

@@ -3,15 +3,39 @@
 #include <chrono>
 #include <limits>
 
+#include "absl/strings/str_cat.h"
+#include "client/files.h"
+
 namespace prclient {
 
-Connection::Connection(const GlobalOptions& options) : options_(options) {
+absl::StatusOr<std::unique_ptr<Connection>> Connection::Open(const GlobalOptions& options) {
+  std::shared_ptr<grpc::ChannelCredentials> credentials;
+  if (options.tls || !options.ca_file.empty()) {
+    grpc::SslCredentialsOptions ssl;
+    if (!options.ca_file.empty()) {
+      absl::StatusOr<std::string> roots = ReadFileOrStdin(options.ca_file);
+      if (!roots.ok()) return roots.status();
+      ssl.pem_root_certs = *std::move(roots);
+    }
+    credentials = grpc::SslCredentials(ssl);
+  } else {
+    credentials = grpc::InsecureChannelCredentials();
+  }
+  return std::unique_ptr<Connection>(new Connection(options, std::move(credentials)));
+}
+
+Connection::Connection(const GlobalOptions& options,
+                       std::shared_ptr<grpc::ChannelCredentials> credentials)
+    : options_(options) {
   grpc::ChannelArguments args;
-  // Export streams chunks and FULL policies carry a whole table; let a
-  // large map's table through rather than fail on the 4 MiB default.
+  // FULL policies carry a whole table; let a large map's table through
+  // rather than fail on the 4 MiB default.
   args.SetMaxReceiveMessageSize(std::numeric_limits<int>::max());
   args.SetMaxSendMessageSize(std::numeric_limits<int>::max());
-  channel_ = grpc::CreateCustomChannel(options_.server, grpc::InsecureChannelCredentials(), args);
+  if (!options_.tls_server_name.empty()) {
+    args.SetSslTargetNameOverride(options_.tls_server_name);
+  }
+  channel_ = grpc::CreateCustomChannel(options_.server, credentials, args);
   stub_ = policyreuse::v1::PolicyReuse::NewStub(channel_);
 }
 

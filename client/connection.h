@@ -6,6 +6,7 @@
 
 #include <memory>
 
+#include "absl/status/statusor.h"
 #include "client/options.h"
 #include "policyreuse/v1/policy_reuse.grpc.pb.h"
 
@@ -13,10 +14,10 @@ namespace prclient {
 
 class Connection {
  public:
-  // Creates the channel lazily connecting to options.server. Plaintext:
-  // the service is meant to sit behind a TLS-terminating proxy or on a
-  // private network (the token is then the only credential).
-  explicit Connection(const GlobalOptions& options);
+  // Creates a channel to options.server, which connects on first use:
+  // TLS when options.tls or options.ca_file say so, else plaintext. Fails
+  // only when the CA file cannot be read.
+  static absl::StatusOr<std::unique_ptr<Connection>> Open(const GlobalOptions& options);
 
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;
@@ -31,6 +32,8 @@ class Connection {
   std::unique_ptr<grpc::ClientContext> StreamContext() const;
 
  private:
+  Connection(const GlobalOptions& options, std::shared_ptr<grpc::ChannelCredentials> credentials);
+
   GlobalOptions options_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<policyreuse::v1::PolicyReuse::Stub> stub_;

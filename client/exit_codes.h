@@ -33,7 +33,8 @@ inline constexpr char kExitCodesHelp[] =
     "  10+N    RPC failed with gRPC status N (13 INVALID_ARGUMENT, 15 NOT_FOUND,\n"
     "          16 ALREADY_EXISTS, 19 FAILED_PRECONDITION, 24 UNAVAILABLE, ...)\n"
     "\n"
-    "Environment: PRSERVER_ADDRESS (default --server), PRSERVER_TOKEN (default --token).";
+    "Environment: PRSERVER_ADDRESS (--server), PRSERVER_TOKEN (--token),\n"
+    "PRSERVER_CA_FILE (--ca-file).";
 
 }  // namespace prclient
 

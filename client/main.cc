@@ -5,13 +5,19 @@
 // and watch for the job workflow. Global flags may come before or after the
 // subcommand.
 #include <CLI/CLI.hpp>
-#include <iostream>
+#include <cstdlib>
 
 #include "client/commands.h"
+#include "client/connection.h"
+#include "client/errors.h"
 #include "client/exit_codes.h"
 #include "client/options.h"
 
 int main(int argc, char** argv) {
+  // gRPC logs connection failures to stderr on its own, and the status that
+  // prclient prints says the same in one line. GRPC_VERBOSITY set by the
+  // user still wins, for debugging.
+  setenv("GRPC_VERBOSITY", "NONE", /*overwrite=*/0);
   prclient::GlobalOptions globals;
   CLI::App app{"Command-line client of the Policy Reuse service.", "prclient"};
   // Set before any subcommand exists: subcommands inherit both.
@@ -34,12 +40,17 @@ int main(int argc, char** argv) {
   // environment.
   app.add_option("--token", globals.token, "Bearer token sent as 'authorization' metadata")
       ->envname("PRSERVER_TOKEN");
+  app.add_flag("--tls", globals.tls, "Connect with TLS, trusting the system's root certificates");
+  app.add_option("--ca-file", globals.ca_file, "Connect with TLS, trusting these PEM roots")
+      ->envname("PRSERVER_CA_FILE");
+  app.add_option("--tls-server-name", globals.tls_server_name,
+                 "Check the server certificate against this name instead of --server's host");
 
   prclient::Action action;
-  prclient::AddTaskCommands(app, globals, action);
-  prclient::AddJobCommands(app, globals, action);
-  prclient::AddPolicyCommands(app, globals, action);
-  prclient::AddDomainCommands(app, globals, action);
+  prclient::AddTaskCommands(app, action);
+  prclient::AddJobCommands(app, action);
+  prclient::AddPolicyCommands(app, action);
+  prclient::AddDomainCommands(app, action);
 
   try {
     app.parse(argc, argv);
@@ -49,5 +60,8 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? prclient::kExitOk : prclient::kExitLocalError;
   }
   if (!action) return prclient::kExitLocalError;  // Unreachable: a subcommand is required.
-  return action();
+  absl::StatusOr<std::unique_ptr<prclient::Connection>> connection =
+      prclient::Connection::Open(globals);
+  if (!connection.ok()) return prclient::ReportLocalError(connection.status());
+  return action(**connection);
 }

@@ -17,6 +17,13 @@ struct GlobalOptions {
   double timeout_seconds = 30;
   // Sent as "authorization: Bearer <token>" when not empty.
   std::string token;
+  // TLS (the server's --tls_cert/--tls_key). ca_file, a PEM bundle of
+  // trusted roots, implies tls; without it the system roots are used.
+  bool tls = false;
+  std::string ca_file;
+  // Overrides the name the server certificate is checked against, for a
+  // certificate issued to a host name while dialing an IP address.
+  std::string tls_server_name;
 
   bool json() const { return output == "json"; }
 };
