@@ -60,10 +60,7 @@ absl::StatusOr<Environment> Environment::Create(const GridMap& map, const Task& 
 
 Environment::Environment(const GridMap& map, std::vector<uint8_t> goal,
                          std::vector<int> start_cells, Dynamics dynamics)
-    : map_(map),
-      goal_(std::move(goal)),
-      start_cells_(std::move(start_cells)),
-      dynamics_(dynamics) {
+    : map_(map), goal_(std::move(goal)), start_cells_(std::move(start_cells)), dynamics_(dynamics) {
   const Cell c = map_.CellAt(start_cells_.front());
   position_ = {c.x + 0.5, c.y + 0.5};
 }

@@ -33,9 +33,9 @@ struct MethodSpec {
   std::string name;
   Kind kind = Kind::kStrategy;
   StrategySpec strategy;
-  const QTable* past = nullptr;             // For strategy.kind == kPiReuse.
-  std::vector<const QTable*> candidates;    // For kPolicyReuse.
-  PolicyReuseConfig reuse;                  // For kPolicyReuse (its learning is ignored).
+  const QTable* past = nullptr;           // For strategy.kind == kPiReuse.
+  std::vector<const QTable*> candidates;  // For kPolicyReuse.
+  PolicyReuseConfig reuse;                // For kPolicyReuse (its learning is ignored).
 };
 
 struct ExperimentOptions {
@@ -43,8 +43,8 @@ struct ExperimentOptions {
   int trials = 2000;  // K; for kPolicyReuse, K_s + K_r from `reuse` instead.
   LearningParams learning;
   uint64_t seed = 1;
-  int threads = 0;          // 0: one per core.
-  int test_every = 100;     // 0: no test curve.
+  int threads = 0;       // 0: one per core.
+  int test_every = 100;  // 0: no test curve.
   int test_trials = 1000;
 };
 
@@ -55,7 +55,7 @@ struct MethodResult {
   std::vector<int> test_trials;            // Trial counts at which Q was tested.
   Band test_gain;
   Band test_steps;
-  std::vector<int> chosen;                 // kPolicyReuse: candidate picked per run.
+  std::vector<int> chosen;  // kPolicyReuse: candidate picked per run.
 };
 
 absl::StatusOr<std::vector<MethodResult>> RunExperiment(const Environment& env,

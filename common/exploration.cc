@@ -27,14 +27,13 @@ absl::string_view StrategyKindName(StrategyKind kind) {
 }
 
 absl::StatusOr<StrategyKind> ParseStrategyKind(absl::string_view name) {
-  for (StrategyKind k : {StrategyKind::kRandom, StrategyKind::kGreedy,
-                         StrategyKind::kEpsilonGreedy, StrategyKind::kBoltzmann,
-                         StrategyKind::kPiReuse}) {
+  for (StrategyKind k : {StrategyKind::kRandom, StrategyKind::kGreedy, StrategyKind::kEpsilonGreedy,
+                         StrategyKind::kBoltzmann, StrategyKind::kPiReuse}) {
     if (StrategyKindName(k) == name) return k;
   }
-  return absl::InvalidArgumentError(absl::StrCat(
-      "unknown strategy '", name,
-      "'; expected random, greedy, epsilon-greedy, boltzmann or pi-reuse"));
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown strategy '", name,
+                   "'; expected random, greedy, epsilon-greedy, boltzmann or pi-reuse"));
 }
 
 StrategySpec PaperStrategy(StrategyKind kind) {
@@ -46,8 +45,7 @@ StrategySpec PaperStrategy(StrategyKind kind) {
 std::string DescribeStrategy(const StrategySpec& spec) {
   switch (spec.kind) {
     case StrategyKind::kEpsilonGreedy:
-      return absl::StrCat("epsilon-greedy(", spec.epsilon.start, "+", spec.epsilon.step,
-                          "/trial)");
+      return absl::StrCat("epsilon-greedy(", spec.epsilon.start, "+", spec.epsilon.step, "/trial)");
     case StrategyKind::kBoltzmann:
       return absl::StrCat("boltzmann(", spec.tau.start, "+", spec.tau.step, "/trial)");
     case StrategyKind::kPiReuse:
@@ -145,8 +143,8 @@ class PiReuseExplorer final : public Explorer {
 };
 
 absl::Status CheckSchedule(absl::string_view name, const Schedule& s) {
-  if (!std::isfinite(s.start) || !std::isfinite(s.step) || std::isnan(s.min) ||
-      std::isnan(s.max) || s.min > s.max) {
+  if (!std::isfinite(s.start) || !std::isfinite(s.step) || std::isnan(s.min) || std::isnan(s.max) ||
+      s.min > s.max) {
     return absl::InvalidArgumentError(
         absl::StrCat(name, " schedule must have finite start and step and min <= max"));
   }
@@ -162,8 +160,8 @@ absl::Status CheckProbability(absl::string_view name, double p) {
 
 }  // namespace
 
-absl::StatusOr<std::unique_ptr<Explorer>> MakeExplorer(const StrategySpec& spec,
-                                                       const QTable* past, int num_states) {
+absl::StatusOr<std::unique_ptr<Explorer>> MakeExplorer(const StrategySpec& spec, const QTable* past,
+                                                       int num_states) {
   switch (spec.kind) {
     case StrategyKind::kRandom:
       return std::make_unique<RandomExplorer>();
@@ -187,9 +185,8 @@ absl::StatusOr<std::unique_ptr<Explorer>> MakeExplorer(const StrategySpec& spec,
         return absl::InvalidArgumentError("pi-reuse needs a past policy");
       }
       if (past->num_states() != num_states) {
-        return absl::InvalidArgumentError(
-            absl::StrCat("past policy has ", past->num_states(), " states but the domain has ",
-                         num_states));
+        return absl::InvalidArgumentError(absl::StrCat("past policy has ", past->num_states(),
+                                                       " states but the domain has ", num_states));
       }
       return std::make_unique<PiReuseExplorer>(*past, spec.psi, spec.upsilon);
     }

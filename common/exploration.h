@@ -14,9 +14,9 @@
 
 #include <memory>
 #include <string>
-#include "absl/strings/string_view.h"
 
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "common/environment.h"
 #include "common/q_table.h"
 #include "common/random.h"

@@ -22,8 +22,8 @@ absl::StatusOr<GridMap> GridMap::Parse(absl::string_view text) {
         absl::StrCat("map is ", width, "x", height, "; it must be at least 3x3"));
   }
   if (width > kMaxSide || height > kMaxSide) {
-    return absl::InvalidArgumentError(absl::StrCat("map is ", width, "x", height,
-                                                   "; neither side may exceed ", kMaxSide));
+    return absl::InvalidArgumentError(
+        absl::StrCat("map is ", width, "x", height, "; neither side may exceed ", kMaxSide));
   }
   std::vector<uint8_t> wall(static_cast<size_t>(width) * height);
   bool any_free = false;
@@ -43,8 +43,8 @@ absl::StatusOr<GridMap> GridMap::Parse(absl::string_view text) {
       const bool is_wall = ch == '#';
       const bool on_border = x == 0 || y == 0 || x == width - 1 || y == height - 1;
       if (on_border && !is_wall) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "map border is open at column ", x, ", row ", y, "; border cells must be walls"));
+        return absl::InvalidArgumentError(absl::StrCat("map border is open at column ", x, ", row ",
+                                                       y, "; border cells must be walls"));
       }
       wall[static_cast<size_t>(y) * width + x] = is_wall ? 1 : 0;
       any_free |= !is_wall;

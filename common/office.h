@@ -7,9 +7,9 @@
 #ifndef POLICY_REUSE_COMMON_OFFICE_H_
 #define POLICY_REUSE_COMMON_OFFICE_H_
 
-#include "absl/strings/string_view.h"
 #include <vector>
 
+#include "absl/strings/string_view.h"
 #include "common/grid_map.h"
 #include "common/task.h"
 

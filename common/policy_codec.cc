@@ -21,7 +21,8 @@ void PutU32(std::string& out, uint32_t v) {
 
 uint32_t GetU32(absl::string_view in, size_t at) {
   uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(static_cast<uint8_t>(in[at + i])) << (8 * i);
+  for (int i = 0; i < 4; ++i)
+    v |= static_cast<uint32_t>(static_cast<uint8_t>(in[at + i])) << (8 * i);
   return v;
 }
 
@@ -32,7 +33,8 @@ void PutF64(std::string& out, double d) {
 
 double GetF64(absl::string_view in, size_t at) {
   uint64_t bits = 0;
-  for (int i = 0; i < 8; ++i) bits |= static_cast<uint64_t>(static_cast<uint8_t>(in[at + i])) << (8 * i);
+  for (int i = 0; i < 8; ++i)
+    bits |= static_cast<uint64_t>(static_cast<uint8_t>(in[at + i])) << (8 * i);
   return std::bit_cast<double>(bits);
 }
 
@@ -42,8 +44,8 @@ absl::Status CheckSize(int64_t num_states, int64_t num_actions) {
         absl::StrCat("Q table has ", num_actions, " actions; expected ", kNumActions));
   }
   if (num_states < 1 || num_states > kMaxPolicyStates) {
-    return absl::InvalidArgumentError(absl::StrCat("Q table has ", num_states,
-                                                   " states; expected 1 to ", kMaxPolicyStates));
+    return absl::InvalidArgumentError(
+        absl::StrCat("Q table has ", num_states, " states; expected 1 to ", kMaxPolicyStates));
   }
   return absl::OkStatus();
 }
@@ -96,8 +98,8 @@ absl::StatusOr<QTable> DecodeQTableBinary(absl::string_view bytes) {
   const size_t values = static_cast<size_t>(num_states) * kNumActions;
   const size_t expected = kHeaderBytes + values * 8 + 4;
   if (bytes.size() != expected) {
-    return absl::InvalidArgumentError(absl::StrCat("binary Q table is ", bytes.size(),
-                                                   " bytes; its header implies ", expected));
+    return absl::InvalidArgumentError(
+        absl::StrCat("binary Q table is ", bytes.size(), " bytes; its header implies ", expected));
   }
   const uint32_t stored_crc = GetU32(bytes, expected - 4);
   if (Crc32(bytes.substr(0, expected - 4)) != stored_crc) {
@@ -121,14 +123,15 @@ std::string EncodeQTableJson(const QTable& q) {
     rows.push_back({q.at(s, 0), q.at(s, 1), q.at(s, 2), q.at(s, 3)});
     greedy.push_back(kLetters[actions[s]]);
   }
-  nlohmann::json doc = {{"format", kJsonFormat},   {"version", kPolicyFormatVersion},
+  nlohmann::json doc = {{"format", kJsonFormat},        {"version", kPolicyFormatVersion},
                         {"num_states", q.num_states()}, {"num_actions", kNumActions},
-                        {"q", std::move(rows)},     {"greedy", greedy}};
+                        {"q", std::move(rows)},         {"greedy", greedy}};
   return doc.dump();
 }
 
 absl::StatusOr<QTable> DecodeQTableJson(absl::string_view json) {
-  const nlohmann::json doc = nlohmann::json::parse(json.begin(), json.end(), nullptr, /*allow_exceptions=*/false);
+  const nlohmann::json doc =
+      nlohmann::json::parse(json.begin(), json.end(), nullptr, /*allow_exceptions=*/false);
   if (doc.is_discarded()) return absl::InvalidArgumentError("Q table JSON does not parse");
   if (!doc.is_object()) return absl::InvalidArgumentError("Q table JSON must be an object");
   const auto format = doc.find("format");
@@ -141,6 +144,11 @@ absl::StatusOr<QTable> DecodeQTableJson(absl::string_view json) {
     return absl::InvalidArgumentError(
         absl::StrCat("Q table JSON needs \"version\": ", kPolicyFormatVersion));
   }
+  const auto actions = doc.find("num_actions");
+  if (actions != doc.end() && (!actions->is_number_integer() || *actions != kNumActions)) {
+    return absl::InvalidArgumentError(absl::StrCat("Q table JSON says num_actions ",
+                                                   actions->dump(), "; expected ", kNumActions));
+  }
   const auto rows = doc.find("q");
   if (rows == doc.end() || !rows->is_array()) {
     return absl::InvalidArgumentError("Q table JSON needs \"q\", an array of rows");
@@ -148,9 +156,9 @@ absl::StatusOr<QTable> DecodeQTableJson(absl::string_view json) {
   if (auto s = CheckSize(static_cast<int64_t>(rows->size()), kNumActions); !s.ok()) return s;
   const auto declared = doc.find("num_states");
   if (declared != doc.end() && (!declared->is_number_integer() || *declared != rows->size())) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("Q table JSON says num_states ", declared->dump(), " but \"q\" has ",
-                     rows->size(), " rows"));
+    return absl::InvalidArgumentError(absl::StrCat("Q table JSON says num_states ",
+                                                   declared->dump(), " but \"q\" has ",
+                                                   rows->size(), " rows"));
   }
   QTable q(static_cast<int>(rows->size()));
   for (size_t s = 0; s < rows->size(); ++s) {

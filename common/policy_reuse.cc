@@ -31,7 +31,8 @@ absl::Status ValidatePolicyReuse(const PolicyReuseConfig& config, int num_candid
                                  int num_states) {
   if (auto s = ValidateLearningParams(config.learning); !s.ok()) return s;
   if (!(config.psi >= 0.0 && config.psi <= 1.0)) {
-    return absl::InvalidArgumentError(absl::StrCat("psi is ", config.psi, "; it must be in [0, 1]"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("psi is ", config.psi, "; it must be in [0, 1]"));
   }
   if (!(config.upsilon >= 0.0 && config.upsilon <= 1.0)) {
     return absl::InvalidArgumentError(
@@ -41,19 +42,19 @@ absl::Status ValidatePolicyReuse(const PolicyReuseConfig& config, int num_candid
     return absl::InvalidArgumentError("selection_trials and reuse_trials must not be negative");
   }
   if (static_cast<int64_t>(config.selection_trials) + config.reuse_trials > kMaxTrials) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "selection_trials + reuse_trials is ",
-        static_cast<int64_t>(config.selection_trials) + config.reuse_trials,
-        "; at most ", kMaxTrials, " trials are allowed"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("selection_trials + reuse_trials is ",
+                     static_cast<int64_t>(config.selection_trials) + config.reuse_trials,
+                     "; at most ", kMaxTrials, " trials are allowed"));
   }
   if (num_candidates > kMaxCandidates) {
-    return absl::InvalidArgumentError(absl::StrCat(num_candidates, " candidates; at most ",
-                                                   kMaxCandidates, " are allowed"));
+    return absl::InvalidArgumentError(
+        absl::StrCat(num_candidates, " candidates; at most ", kMaxCandidates, " are allowed"));
   }
   if (num_candidates > 0 && config.selection_trials < num_candidates) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "selection_trials (K_s) is ", config.selection_trials, " but there are ",
-        num_candidates, " candidates; each candidate needs at least one trial"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("selection_trials (K_s) is ", config.selection_trials, " but there are ",
+                     num_candidates, " candidates; each candidate needs at least one trial"));
   }
   if (num_states <= 0) return absl::InvalidArgumentError("the domain has no states");
   return absl::OkStatus();
@@ -67,9 +68,9 @@ absl::StatusOr<PolicyReuseResult> RunPolicyReuse(Environment& env,
   if (auto s = ValidatePolicyReuse(config, n, env.num_states()); !s.ok()) return s;
   for (int i = 0; i < n; ++i) {
     if (candidates[i] == nullptr || candidates[i]->num_states() != env.num_states()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "candidate ", i, " has ", candidates[i] ? candidates[i]->num_states() : 0,
-          " states but the domain has ", env.num_states()));
+      return absl::InvalidArgumentError(
+          absl::StrCat("candidate ", i, " has ", candidates[i] ? candidates[i]->num_states() : 0,
+                       " states but the domain has ", env.num_states()));
     }
   }
   StrategySpec pi_reuse = PaperStrategy(StrategyKind::kPiReuse);
@@ -117,8 +118,8 @@ absl::StatusOr<PolicyReuseResult> RunPolicyReuse(Environment& env,
   if (observer) observer->OnSelected(result.chosen);
 
   const int reuse_trials = config.reuse_trials + config.selection_trials % n;
-  auto learned = PiReuse(env, *candidates[result.chosen], pi_reuse, config.learning,
-                         reuse_trials, rng, report(ReusePhase::kReuse, result.chosen));
+  auto learned = PiReuse(env, *candidates[result.chosen], pi_reuse, config.learning, reuse_trials,
+                         rng, report(ReusePhase::kReuse, result.chosen));
   if (!learned.ok()) return learned.status();
   result.cancelled = !learned->completed;
   result.learned = std::move(learned->learned);

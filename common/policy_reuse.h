@@ -23,8 +23,8 @@ namespace policy_reuse {
 struct PiReuseResult {
   double average_gain = 0;  // W.
   std::vector<TrialOutcome> trials;
-  QTable learned;           // Pi_new.
-  bool completed = true;    // False when the callback stopped it.
+  QTable learned;         // Pi_new.
+  bool completed = true;  // False when the callback stopped it.
 };
 
 // Table 1: K = num_trials, H = params.horizon, psi and upsilon from `spec`
@@ -74,11 +74,11 @@ class PolicyReuseObserver {
 };
 
 struct PolicyReuseResult {
-  int chosen = -1;                  // Index into the candidates; -1 with none.
-  int trials_per_candidate = 0;     // floor(K_s / n).
-  std::vector<double> similarity;   // W_i per candidate.
-  std::vector<TrialOutcome> trials; // Every trial of both phases, in order.
-  QTable learned;                   // The new policy, from the reuse phase.
+  int chosen = -1;                   // Index into the candidates; -1 with none.
+  int trials_per_candidate = 0;      // floor(K_s / n).
+  std::vector<double> similarity;    // W_i per candidate.
+  std::vector<TrialOutcome> trials;  // Every trial of both phases, in order.
+  QTable learned;                    // The new policy, from the reuse phase.
   bool cancelled = false;
 };
 

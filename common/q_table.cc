@@ -40,7 +40,10 @@ Action QTable::GreedyAction(int state, Rng& rng) const {
 std::vector<Action> QTable::GreedyActions() const {
   std::vector<Action> actions(num_states_);
   for (int s = 0; s < num_states_; ++s) {
-    actions[s] = static_cast<Action>(std::countr_zero(static_cast<unsigned>(GreedyMask(s))));
+    const uint8_t mask = GreedyMask(s);
+    // A NaN row has no maximum; like ActionFromMask, treat it as all ties.
+    actions[s] =
+        mask == 0 ? kNorth : static_cast<Action>(std::countr_zero(static_cast<unsigned>(mask)));
   }
   return actions;
 }

@@ -12,8 +12,8 @@ absl::Status ValidateTask(const GridMap& map, const Task& task) {
     const Cell g = task.goals[i];
     const std::string where = absl::StrCat("goal ", i, " at (", g.x, ", ", g.y, ")");
     if (!map.InBounds(g)) {
-      return absl::InvalidArgumentError(absl::StrCat(where, " is outside the ", map.width(),
-                                                     "x", map.height(), " map"));
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, " is outside the ", map.width(), "x", map.height(), " map"));
     }
     if (map.IsWall(g)) return absl::InvalidArgumentError(absl::StrCat(where, " is a wall cell"));
     if (std::find(task.goals.begin(), task.goals.begin() + i, g) != task.goals.begin() + i) {

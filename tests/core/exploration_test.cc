@@ -109,15 +109,10 @@ TEST(QTableTest, GreedyMaskAndDeterministicGreedyActions) {
   EXPECT_EQ(q.GreedyActions(), (std::vector<Action>{kSouth, kEast, kNorth}));
 }
 
-// BUG in common/q_table.cc (found by this test): for a row whose maximum is
-// NaN (NaN in the first entry makes MaxValue NaN), GreedyMask is 0 and
-// GreedyActions returns static_cast<Action>(std::countr_zero(0u)) = 32, not
-// an action. EncodeQTableJson then reads kLetters[32], out of bounds
-// (undefined behaviour). ActionFromMask already treats mask 0 as "all
-// ties"; GreedyActions should do the same (give kNorth). Learning never
-// produces NaN, but encoders and the service can be handed any table.
-// Enable once fixed.
-TEST(QTableTest, DISABLED_NaNRowHasValidGreedyAction) {
+// A row whose maximum is NaN (NaN in the first entry makes MaxValue NaN) has
+// no greedy mask; GreedyActions must still give a real action, or
+// EncodeQTableJson would index past its letters.
+TEST(QTableTest, NaNRowHasValidGreedyAction) {
   QTable q(2);
   q.at(0, 0) = kNaN;
   q.at(0, 2) = 1.0;

@@ -313,18 +313,14 @@ TEST(JsonCodecTest, NonFiniteValuesAreRejected) {
   ExpectJsonInvalid(Doc("[[NaN, 0, 0, 0]]"), "does not parse");
   ExpectJsonInvalid(Doc("[[Infinity, 0, 0, 0]]"), "does not parse");
   // Encoding a NaN (written as null) must not decode to a number. (The NaN
-  // is not the row's first value: see QTableTest.DISABLED_NaNRowHasValidGreedyAction.)
+  // is not the row's first value: see QTableTest.NaNRowHasValidGreedyAction.)
   QTable q(1);
   q.at(0, 1) = std::numeric_limits<double>::quiet_NaN();
   ExpectJsonInvalid(EncodeQTableJson(q), "row 0 entry 1 is not a number");
 }
 
-// BUG in common/policy_codec.cc (found by this test): DecodeQTableJson
-// ignores "num_actions", so a document that declares 5 (or 3, or "four")
-// actions decodes as long as its rows have 4 entries, while the binary
-// decoder rejects any num_actions but 4 and the header promises that
-// anything malformed is rejected. Enable once the decoder checks the field.
-TEST(JsonCodecTest, DISABLED_RejectsWrongNumActions) {
+// A declared num_actions other than 4 is rejected, as in the binary form.
+TEST(JsonCodecTest, RejectsWrongNumActions) {
   const std::string head =
       R"({"format": "policy-reuse/q-table", "version": 1, "q": [[0, 0, 0, 0]], )";
   ExpectJsonInvalid(head + R"("num_actions": 5})", "actions");

@@ -1,1 +1,16 @@
-# service tests: see server issue
+# Integration tests: a real prserver process on an OS-picked loopback port,
+# a fresh SQLite file per test, driven through the generated client.
+add_executable(pr_service_tests
+  cancel_test.cc
+  flow_test.cc
+  protocol_test.cc
+  restart_test.cc
+  server_process.cc
+  test_util.cc
+  validation_test.cc
+  watch_test.cc
+)
+target_link_libraries(pr_service_tests PRIVATE pr_core pr_proto GTest::gtest_main)
+target_compile_definitions(pr_service_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>")
+add_dependencies(pr_service_tests prserver)
+gtest_discover_tests(pr_service_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS service)

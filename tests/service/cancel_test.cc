@@ -1,0 +1,70 @@
+// CancelJob: a running job stops between trials and ends CANCELLED with no
+// policy added; a queued one is cancelled at once; a finished one refuses.
+#include "gtest/gtest.h"
+#include "tests/service/test_util.h"
+
+namespace policy_reuse::testing {
+namespace {
+
+class CancelTest : public ServiceTest {
+ protected:
+  CancelTest() : ServiceTest({"--workers=1"}) {}
+
+  pb::Job Cancel(const std::string& name, grpc::Status* status) {
+    grpc::ClientContext context;
+    pb::CancelJobRequest request;
+    request.set_name(name);
+    pb::Job job;
+    *status = stub_->CancelJob(&context, request, &job);
+    return job;
+  }
+
+  int PolicyCount() {
+    grpc::ClientContext context;
+    pb::ListPoliciesResponse response;
+    EXPECT_TRUE(stub_->ListPolicies(&context, pb::ListPoliciesRequest(), &response).ok());
+    return response.policies_size();
+  }
+};
+
+TEST_F(CancelTest, RunningAndQueuedJobsEndCancelled) {
+  pb::JobSpec long_spec = OfficeSpec(12, 15);
+  long_spec.mutable_total_trials()->set_value(1000000);
+  const pb::Job running = Submit(*stub_, long_spec);
+  const pb::Job queued = Submit(*stub_, OfficeSpec(12, 15));  // One worker: waits.
+
+  // Wait until the first job is really learning.
+  const WatchResult started = Watch(*stub_, running.name(), 0, 50);
+  ASSERT_EQ(started.events.size(), 50u);
+  EXPECT_EQ(CountTrialEvents(started.events), 48);
+
+  grpc::Status status;
+  const pb::Job q = Cancel(queued.name(), &status);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(q.state(), pb::CANCELLED);
+
+  const pb::Job r = Cancel(running.name(), &status);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(r.state(), pb::CANCELLED);
+  EXPECT_LT(r.progress().trials_done(), 1000000);
+  EXPECT_FALSE(r.has_result() && !r.result().learned_policy().empty());
+  EXPECT_EQ(PolicyCount(), 0);
+
+  const WatchResult all = Watch(*stub_, running.name());
+  ASSERT_TRUE(all.status.ok());
+  ExpectGapless(all.events);
+  EXPECT_EQ(all.events.back().state_change().state(), pb::CANCELLED);
+  const WatchResult queued_events = Watch(*stub_, queued.name());
+  ASSERT_EQ(queued_events.events.size(), 2u);
+  EXPECT_EQ(queued_events.events[1].state_change().state(), pb::CANCELLED);
+
+  // Ended jobs cannot be cancelled again.
+  Cancel(running.name(), &status);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_NE(status.error_message().find("CANCELLED"), std::string::npos);
+  Cancel("jobs/12345", &status);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+}  // namespace
+}  // namespace policy_reuse::testing

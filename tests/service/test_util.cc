@@ -1,0 +1,121 @@
+#include "tests/service/test_util.h"
+
+#include <chrono>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "common/converged_policy.h"
+#include "common/environment.h"
+#include "common/office.h"
+
+namespace policy_reuse::testing {
+
+pb::Task TaskAt(int x, int y) {
+  pb::Task task;
+  pb::Cell* c = task.add_goals();
+  c->set_x(x);
+  c->set_y(y);
+  return task;
+}
+
+pb::JobSpec OfficeSpec(int x, int y, uint64_t seed) {
+  pb::JobSpec spec;
+  spec.set_domain("domains/office");
+  *spec.mutable_task() = TaskAt(x, y);
+  spec.mutable_seed()->set_value(seed);
+  return spec;
+}
+
+const QTable& ConvergedOfficePolicy(int i) {
+  static std::mutex mu;
+  static std::map<int, QTable> cache;
+  std::lock_guard<std::mutex> lock(mu);
+  auto it = cache.find(i);
+  if (it == cache.end()) {
+    Environment env = *Environment::Create(OfficeMap(), OfficePastTask(i));
+    ConvergenceSchedule fast;
+    fast.trials_per_alpha = 5000;  // Enough for a sensible policy; tests need no optimum.
+    it = cache.emplace(i, LearnConvergedPolicy(env, 100 + i, fast)).first;
+  }
+  return it->second;
+}
+
+pb::Policy ImportOffice(pb::PolicyReuse::Stub& stub, const std::string& id, int x, int y,
+                        const QTable& q) {
+  pb::ImportPolicyRequest request;
+  request.set_policy_id(id);
+  pb::Policy* p = request.mutable_policy();
+  p->set_domain("domains/office");
+  *p->mutable_task() = TaskAt(x, y);
+  p->mutable_q_table()->set_num_states(q.num_states());
+  for (double v : q.values()) p->mutable_q_table()->add_values(v);
+  grpc::ClientContext context;
+  pb::Policy response;
+  grpc::Status s = stub.ImportPolicy(&context, request, &response);
+  EXPECT_TRUE(s.ok()) << s.error_message();
+  return response;
+}
+
+void ImportOfficeLibrary(pb::PolicyReuse::Stub& stub) {
+  for (int i = 1; i <= 4; ++i) {
+    const Task t = OfficePastTask(i);
+    ImportOffice(stub, "omega" + std::to_string(i), t.goals[0].x, t.goals[0].y,
+                 ConvergedOfficePolicy(i));
+  }
+}
+
+pb::Job Submit(pb::PolicyReuse::Stub& stub, const pb::JobSpec& spec) {
+  pb::SubmitTaskRequest request;
+  *request.mutable_spec() = spec;
+  grpc::ClientContext context;
+  pb::Job job;
+  grpc::Status s = stub.SubmitTask(&context, request, &job);
+  EXPECT_TRUE(s.ok()) << s.error_message();
+  return job;
+}
+
+WatchResult Watch(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t after,
+                  size_t max_events) {
+  pb::WatchJobRequest request;
+  request.set_name(job);
+  request.set_after_sequence(after);
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+  auto reader = stub.WatchJob(&context, request);
+  WatchResult result;
+  pb::JobEvent event;
+  while (result.events.size() < max_events && reader->Read(&event)) result.events.push_back(event);
+  if (result.events.size() >= max_events) context.TryCancel();
+  result.status = reader->Finish();
+  return result;
+}
+
+pb::Job WaitForState(pb::PolicyReuse::Stub& stub, const std::string& job, pb::JobState state) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  pb::Job current;
+  while (std::chrono::steady_clock::now() < deadline) {
+    grpc::ClientContext context;
+    pb::GetJobRequest request;
+    request.set_name(job);
+    if (stub.GetJob(&context, request, &current).ok() && current.state() == state) return current;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ADD_FAILURE() << job << " never reached " << pb::JobState_Name(state) << "; it is "
+                << pb::JobState_Name(current.state());
+  return current;
+}
+
+void ExpectGapless(const std::vector<pb::JobEvent>& events, int64_t after) {
+  for (size_t i = 0; i < events.size(); ++i) {
+    ASSERT_EQ(events[i].sequence(), after + 1 + static_cast<int64_t>(i)) << "at index " << i;
+  }
+}
+
+int CountTrialEvents(const std::vector<pb::JobEvent>& events) {
+  int n = 0;
+  for (const auto& e : events) n += e.has_trial() ? 1 : 0;
+  return n;
+}
+
+}  // namespace policy_reuse::testing

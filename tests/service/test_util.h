@@ -1,0 +1,75 @@
+// Helpers shared by the service integration tests: a fixture with a running
+// server, and short forms of the calls the tests make again and again.
+#ifndef POLICY_REUSE_TESTS_SERVICE_TEST_UTIL_H_
+#define POLICY_REUSE_TESTS_SERVICE_TEST_UTIL_H_
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/q_table.h"
+#include "gtest/gtest.h"
+#include "policyreuse/v1/policy_reuse.grpc.pb.h"
+#include "tests/service/server_process.h"
+
+namespace policy_reuse::testing {
+
+namespace pb = ::policyreuse::v1;
+
+pb::Task TaskAt(int x, int y);
+
+// A spec on the office domain with goal (x, y) and a fixed seed.
+pb::JobSpec OfficeSpec(int x, int y, uint64_t seed = 7);
+
+// A converged Q table for office task Omega_i (cached per process).
+const QTable& ConvergedOfficePolicy(int i);
+
+// Imports `q` as policies/{id} for goal (x, y) of the office domain.
+pb::Policy ImportOffice(pb::PolicyReuse::Stub& stub, const std::string& id, int x, int y,
+                        const QTable& q);
+
+// Imports the converged policies of Omega_1..Omega_4 as omega1..omega4.
+void ImportOfficeLibrary(pb::PolicyReuse::Stub& stub);
+
+pb::Job Submit(pb::PolicyReuse::Stub& stub, const pb::JobSpec& spec);
+
+struct WatchResult {
+  std::vector<pb::JobEvent> events;
+  grpc::Status status;
+};
+
+// Watches until the stream ends, or until `max_events` were received (then
+// the call is cancelled).
+WatchResult Watch(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t after = 0,
+                  size_t max_events = SIZE_MAX);
+
+// Polls GetJob until the job is in `state` or 30 s pass.
+pb::Job WaitForState(pb::PolicyReuse::Stub& stub, const std::string& job, pb::JobState state);
+
+// Expects sequences after+1, after+2, ... with no gap or duplicate.
+void ExpectGapless(const std::vector<pb::JobEvent>& events, int64_t after = 0);
+
+int CountTrialEvents(const std::vector<pb::JobEvent>& events);
+
+class ServiceTest : public ::testing::Test {
+ protected:
+  explicit ServiceTest(std::vector<std::string> flags = {})
+      : server_(dir_.path() + "/library.db", std::move(flags)) {}
+  void SetUp() override {
+    server_.Start();
+    stub_ = server_.NewStub();
+  }
+  void Restart() {
+    ASSERT_EQ(server_.Stop(), 0);
+    server_.Start();
+    stub_ = server_.NewStub();
+  }
+
+  TempDir dir_;
+  ServerProcess server_;
+  std::unique_ptr<pb::PolicyReuse::Stub> stub_;
+};
+
+}  // namespace policy_reuse::testing
+
+#endif  // POLICY_REUSE_TESTS_SERVICE_TEST_UTIL_H_
