@@ -3,10 +3,30 @@
 #include <memory>
 
 namespace policy_reuse {
+namespace {
+
+// The greedy policy of a table that does not change during the test: its
+// argmax sets are computed once instead of at every step. Draws the same
+// random numbers as the greedy strategy, so results are identical.
+class FixedGreedyExplorer final : public Explorer {
+ public:
+  explicit FixedGreedyExplorer(const QTable& q) : masks_(q.num_states()) {
+    for (int s = 0; s < q.num_states(); ++s) masks_[s] = q.GreedyMask(s);
+  }
+  void BeginTrial(int) override {}
+  Action Choose(const QTable&, int state, Rng& rng) override {
+    return ActionFromMask(masks_[state], rng);
+  }
+
+ private:
+  std::vector<uint8_t> masks_;
+};
+
+}  // namespace
 
 GreedyTest TestGreedy(Environment& env, const QTable& q, const LearningParams& params,
                       int num_trials, Rng& rng) {
-  std::unique_ptr<Explorer> greedy = *MakeExplorer(PaperStrategy(StrategyKind::kGreedy));
+  auto greedy = std::make_unique<FixedGreedyExplorer>(q);
   GreedyTest test;
   if (num_trials <= 0) return test;
   for (int k = 0; k < num_trials; ++k) {
