@@ -206,16 +206,27 @@ run "import wrong size" 13 policies import --domain office --goal 1,1 \
 run "policies get missing" 15 policies get nope
 
 # --- a watch that outlives the server ------------------------------------------
-run "restart job" 0 submit-task --domain office --goal 20,4 --from-scratch --total-trials 300000
+# The job is long enough to be running through the restart, and is
+# cancelled once the watch has resumed, to keep the test short.
+run "restart job" 0 submit-task --domain office --goal 20,4 --from-scratch --total-trials 1000000
 RJOB=$OUT
 "$PRCLIENT" watch "$RJOB" --events >"$WORK/restart.out" 2>"$WORK/restart.err" &
 WATCHER=$!
 sleep 1
 stop_server
 start_server "$PORT"
+for _ in $(seq 100); do
+  grep -q "reconnecting after event" "$WORK/restart.err" && break
+  sleep 0.1
+done
+BEFORE=$(wc -l <"$WORK/restart.out")
+sleep 2
+AFTER=$(wc -l <"$WORK/restart.out")
+if [[ $AFTER -gt $BEFORE ]]; then pass; else fail "no events after the restart"; fi
+run "restart cancel" 0 jobs cancel "$RJOB"
 wait $WATCHER
 rc=$?
-if [[ $rc -eq 0 ]]; then pass; else fail "watch across restart: exit $rc: $(cat "$WORK/restart.err")"; fi
+if [[ $rc -eq 2 ]]; then pass; else fail "watch across restart: exit $rc: $(cat "$WORK/restart.err")"; fi
 has "reconnect note" "$(cat "$WORK/restart.err")" "reconnecting after event"
 # Every sequence exactly once, in order.
 if sed -n 's/^{"job":"[^"]*","sequence":"\([0-9]*\)".*/\1/p' "$WORK/restart.out" |
@@ -224,7 +235,7 @@ if sed -n 's/^{"job":"[^"]*","sequence":"\([0-9]*\)".*/\1/p' "$WORK/restart.out"
 else
   fail "watch across restart: events missing or repeated"
 fi
-has "restart ends" "$(tail -1 "$WORK/restart.out")" '"stateChange":{"state":"SUCCEEDED"'
+has "restart ends" "$(tail -1 "$WORK/restart.out")" '"stateChange":{"state":"CANCELLED"'
 
 echo "client_e2e: $PASSED passed, $FAILED failed"
 [[ $FAILED -eq 0 ]]
