@@ -23,8 +23,8 @@ uint8_t QTable::GreedyMask(int state) const {
 Action ActionFromMask(uint8_t mask, Rng& rng) {
   // Bit counts and lowest bits of 4-bit masks: a table, since without
   // -mpopcnt std::popcount is a library call on this hot path.
-  static constexpr int8_t kCount[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
-  static constexpr int8_t kLowest[16] = {0, 0, 1, 0, 2, 0, 1, 0, 3, 0, 1, 0, 2, 0, 1, 0};
+  static constexpr uint8_t kCount[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+  static constexpr uint8_t kLowest[16] = {0, 0, 1, 0, 2, 0, 1, 0, 3, 0, 1, 0, 2, 0, 1, 0};
   if (mask == 0) mask = 0xF;  // Only NaN rows give no maximum; treat them as all ties.
   const int count = kCount[mask & 0xF];
   if (count == 1) return static_cast<Action>(kLowest[mask & 0xF]);

@@ -259,7 +259,7 @@ grpc::Status PolicyReuseService::ExportPolicy(
     if (!q.ok()) return ToGrpc(absl::DataLossError(q.status().message()));
     data = EncodeQTableJson(*q);
   }
-  constexpr size_t kChunk = 64 * 1024;
+  constexpr size_t kChunk = size_t{64} * 1024;
   size_t offset = 0;
   do {
     pb::ExportPolicyResponse chunk;
