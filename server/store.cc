@@ -1,6 +1,7 @@
 #include "server/store.h"
 
 #include <algorithm>
+#include <type_traits>
 #include <utility>
 
 #include "absl/strings/numbers.h"
@@ -53,6 +54,52 @@ absl::StatusOr<Message> ParseBlob(const std::string& bytes, absl::string_view wh
     return absl::DataLossError(absl::StrCat("stored ", what, " does not parse"));
   }
   return m;
+}
+
+// Reads the rows of a prepared `SELECT key, blob ... LIMIT page_size + 1` into
+// a page: the extra row only tells that another page follows.
+template <typename Message>
+absl::Status ReadPage(Statement& stmt, int page_size, absl::string_view what, Page<Message>& page) {
+  std::string last;
+  for (;;) {
+    auto row = stmt.Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return absl::OkStatus();
+    if (static_cast<int>(page.items.size()) == page_size) {
+      page.next_key = last;
+      return absl::OkStatus();
+    }
+    last = stmt.ColumnText(0);
+    auto parsed = ParseBlob<Message>(stmt.ColumnBlob(1), what);
+    if (!parsed.ok()) return parsed.status();
+    page.items.push_back(*std::move(parsed));
+  }
+}
+
+// Reads the single blob column of a prepared, bound query for one row;
+// `missing` names the resource for NOT_FOUND.
+template <typename Message>
+absl::StatusOr<Message> ReadOne(Statement& stmt, absl::string_view missing,
+                                absl::string_view what) {
+  auto row = stmt.Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return absl::NotFoundError(absl::StrCat(missing, " does not exist"));
+  return ParseBlob<Message>(stmt.ColumnBlob(0), what);
+}
+
+// Collects the first column of every row of a prepared, bound query.
+template <typename Column>
+absl::Status ReadColumn(Statement& stmt, std::vector<Column>& out) {
+  for (;;) {
+    auto row = stmt.Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return absl::OkStatus();
+    if constexpr (std::is_same_v<Column, std::string>) {
+      out.push_back(stmt.ColumnText(0));
+    } else {
+      out.push_back(stmt.ColumnInt(0));
+    }
+  }
 }
 
 std::string LabelsJson(const google::protobuf::Map<std::string, std::string>& labels) {
@@ -195,12 +242,9 @@ absl::StatusOr<pb::Domain> Store::GetDomain(const std::string& id) {
     auto stmt = db.Prepare("SELECT data FROM domains WHERE id = ?");
     if (!stmt.ok()) return stmt.status();
     stmt->Bind(1, id);
-    auto row = stmt->Step();
-    if (!row.ok()) return row.status();
-    if (!*row) return absl::NotFoundError(absl::StrCat("domains/", id, " does not exist"));
-    auto parsed = ParseBlob<pb::Domain>(stmt->ColumnBlob(0), "domain");
-    if (!parsed.ok()) return parsed.status();
-    domain = *std::move(parsed);
+    auto one = ReadOne<pb::Domain>(*stmt, absl::StrCat("domains/", id), "domain");
+    if (!one.ok()) return one.status();
+    domain = *std::move(one);
     return absl::OkStatus();
   });
   if (!s.ok()) return s;
@@ -213,21 +257,7 @@ absl::StatusOr<Page<pb::Domain>> Store::ListDomains(int page_size, const std::st
     auto stmt = db.Prepare("SELECT id, data FROM domains WHERE id > ? ORDER BY id LIMIT ?");
     if (!stmt.ok()) return stmt.status();
     stmt->Bind(1, after).Bind(2, static_cast<int64_t>(page_size) + 1);
-    std::string last;
-    for (;;) {
-      auto row = stmt->Step();
-      if (!row.ok()) return row.status();
-      if (!*row) break;
-      if (static_cast<int>(page.items.size()) == page_size) {
-        page.next_key = last;
-        break;
-      }
-      last = stmt->ColumnText(0);
-      auto parsed = ParseBlob<pb::Domain>(stmt->ColumnBlob(1), "domain");
-      if (!parsed.ok()) return parsed.status();
-      page.items.push_back(*std::move(parsed));
-    }
-    return absl::OkStatus();
+    return ReadPage(*stmt, page_size, "domain", page);
   });
   if (!s.ok()) return s;
   return page;
@@ -273,12 +303,9 @@ absl::StatusOr<pb::Policy> Store::GetPolicy(const std::string& id) {
     auto stmt = db.Prepare("SELECT meta FROM policies WHERE id = ?");
     if (!stmt.ok()) return stmt.status();
     stmt->Bind(1, id);
-    auto row = stmt->Step();
-    if (!row.ok()) return row.status();
-    if (!*row) return absl::NotFoundError(absl::StrCat("policies/", id, " does not exist"));
-    auto parsed = ParseBlob<pb::Policy>(stmt->ColumnBlob(0), "policy");
-    if (!parsed.ok()) return parsed.status();
-    policy = *std::move(parsed);
+    auto one = ReadOne<pb::Policy>(*stmt, absl::StrCat("policies/", id), "policy");
+    if (!one.ok()) return one.status();
+    policy = *std::move(one);
     return absl::OkStatus();
   });
   if (!s.ok()) return s;
@@ -324,21 +351,7 @@ absl::StatusOr<Page<pb::Policy>> Store::ListPolicies(const PolicyFilter& filter,
       stmt->Bind(i++, absl::StrCat("$.\"", k, "\"")).Bind(i++, v);
     }
     stmt->Bind(i++, static_cast<int64_t>(page_size) + 1);
-    std::string last;
-    for (;;) {
-      auto row = stmt->Step();
-      if (!row.ok()) return row.status();
-      if (!*row) break;
-      if (static_cast<int>(page.items.size()) == page_size) {
-        page.next_key = last;
-        break;
-      }
-      last = stmt->ColumnText(0);
-      auto parsed = ParseBlob<pb::Policy>(stmt->ColumnBlob(1), "policy");
-      if (!parsed.ok()) return parsed.status();
-      page.items.push_back(*std::move(parsed));
-    }
-    return absl::OkStatus();
+    return ReadPage(*stmt, page_size, "policy", page);
   });
   if (!s.ok()) return s;
   return page;
@@ -361,12 +374,7 @@ absl::StatusOr<std::vector<std::string>> Store::PolicyIdsOfDomain(const std::str
     auto stmt = db.Prepare("SELECT id FROM policies WHERE domain_id = ? ORDER BY id");
     if (!stmt.ok()) return stmt.status();
     stmt->Bind(1, domain_id);
-    for (;;) {
-      auto row = stmt->Step();
-      if (!row.ok()) return row.status();
-      if (!*row) return absl::OkStatus();
-      ids.push_back(stmt->ColumnText(0));
-    }
+    return ReadColumn(*stmt, ids);
   });
   if (!s.ok()) return s;
   return ids;
@@ -447,12 +455,9 @@ absl::StatusOr<pb::Job> Store::GetJob(int64_t id) {
     auto stmt = db.Prepare("SELECT data FROM jobs WHERE id = ?");
     if (!stmt.ok()) return stmt.status();
     stmt->Bind(1, id);
-    auto row = stmt->Step();
-    if (!row.ok()) return row.status();
-    if (!*row) return absl::NotFoundError(absl::StrCat("jobs/", id, " does not exist"));
-    auto parsed = ParseBlob<pb::Job>(stmt->ColumnBlob(0), "job");
-    if (!parsed.ok()) return parsed.status();
-    job = *std::move(parsed);
+    auto one = ReadOne<pb::Job>(*stmt, absl::StrCat("jobs/", id), "job");
+    if (!one.ok()) return one.status();
+    job = *std::move(one);
     return absl::OkStatus();
   });
   if (!s.ok()) return s;
@@ -476,21 +481,7 @@ absl::StatusOr<Page<pb::Job>> Store::ListJobs(pb::JobState state, int page_size,
     stmt->Bind(i++, after_id);
     if (state != pb::JOB_STATE_UNSPECIFIED) stmt->Bind(i++, static_cast<int64_t>(state));
     stmt->Bind(i++, static_cast<int64_t>(page_size) + 1);
-    int64_t last = 0;
-    for (;;) {
-      auto row = stmt->Step();
-      if (!row.ok()) return row.status();
-      if (!*row) break;
-      if (static_cast<int>(page.items.size()) == page_size) {
-        page.next_key = absl::StrCat(last);
-        break;
-      }
-      last = stmt->ColumnInt(0);
-      auto parsed = ParseBlob<pb::Job>(stmt->ColumnBlob(1), "job");
-      if (!parsed.ok()) return parsed.status();
-      page.items.push_back(*std::move(parsed));
-    }
-    return absl::OkStatus();
+    return ReadPage(*stmt, page_size, "job", page);
   });
   if (!s.ok()) return s;
   return page;
@@ -502,12 +493,7 @@ absl::StatusOr<std::vector<int64_t>> Store::JobIdsInState(pb::JobState state) {
     auto stmt = db.Prepare("SELECT id FROM jobs WHERE state = ? ORDER BY id");
     if (!stmt.ok()) return stmt.status();
     stmt->Bind(1, static_cast<int64_t>(state));
-    for (;;) {
-      auto row = stmt->Step();
-      if (!row.ok()) return row.status();
-      if (!*row) return absl::OkStatus();
-      ids.push_back(stmt->ColumnInt(0));
-    }
+    return ReadColumn(*stmt, ids);
   });
   if (!s.ok()) return s;
   return ids;
