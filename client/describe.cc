@@ -1,5 +1,6 @@
 #include "client/describe.h"
 
+#include <map>
 #include <sstream>
 
 #include "absl/strings/str_cat.h"
