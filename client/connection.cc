@@ -21,11 +21,11 @@ absl::StatusOr<std::unique_ptr<Connection>> Connection::Open(const GlobalOptions
   } else {
     credentials = grpc::InsecureChannelCredentials();
   }
-  return std::unique_ptr<Connection>(new Connection(options, std::move(credentials)));
+  return std::unique_ptr<Connection>(new Connection(options, credentials));
 }
 
 Connection::Connection(const GlobalOptions& options,
-                       std::shared_ptr<grpc::ChannelCredentials> credentials)
+                       const std::shared_ptr<grpc::ChannelCredentials>& credentials)
     : options_(options) {
   grpc::ChannelArguments args;
   // FULL policies carry a whole table; let a large map's table through

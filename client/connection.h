@@ -32,7 +32,8 @@ class Connection {
   std::unique_ptr<grpc::ClientContext> StreamContext() const;
 
  private:
-  Connection(const GlobalOptions& options, std::shared_ptr<grpc::ChannelCredentials> credentials);
+  Connection(const GlobalOptions& options,
+             const std::shared_ptr<grpc::ChannelCredentials>& credentials);
 
   GlobalOptions options_;
   std::shared_ptr<grpc::Channel> channel_;

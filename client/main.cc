@@ -6,6 +6,8 @@
 // subcommand.
 #include <CLI/CLI.hpp>
 #include <cstdlib>
+#include <exception>
+#include <string>
 
 #include "client/commands.h"
 #include "client/connection.h"
@@ -13,7 +15,9 @@
 #include "client/exit_codes.h"
 #include "client/options.h"
 
-int main(int argc, char** argv) {
+namespace {
+
+int Run(int argc, char** argv) {
   // gRPC logs connection failures to stderr on its own, and the status that
   // prclient prints says the same in one line. GRPC_VERBOSITY set by the
   // user still wins, for debugging.
@@ -64,4 +68,16 @@ int main(int argc, char** argv) {
       prclient::Connection::Open(globals);
   if (!connection.ok()) return prclient::ReportLocalError(connection.status());
   return action(**connection);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    // Nothing is expected to throw past CLI11's parse errors; if something
+    // does, still keep the one-line error and exit code contract.
+    return prclient::ReportLocalError(std::string("internal error: ") + e.what());
+  }
 }

@@ -103,10 +103,14 @@ std::string FormatTimestamp(const google::protobuf::Timestamp& t) {
 std::string FormatAge(const google::protobuf::Timestamp& t) {
   if (t.seconds() == 0 && t.nanos() == 0) return "<unknown>";
   const int64_t seconds = std::max<int64_t>(0, absl::ToUnixSeconds(absl::Now()) - t.seconds());
-  if (seconds < 120) return absl::StrCat(seconds, "s");
-  if (seconds < 120 * 60) return absl::StrCat(seconds / 60, "m");
-  if (seconds < 48 * 3600) return absl::StrCat(seconds / 3600, "h");
-  return absl::StrCat(seconds / 86400, "d");
+  constexpr int64_t kMinute = 60;
+  constexpr int64_t kHour = 60 * kMinute;
+  constexpr int64_t kDay = 24 * kHour;
+  // Like kubectl: a unit is used once there are two of it.
+  if (seconds < 2 * kMinute) return absl::StrCat(seconds, "s");
+  if (seconds < 2 * kHour) return absl::StrCat(seconds / kMinute, "m");
+  if (seconds < 2 * kDay) return absl::StrCat(seconds / kHour, "h");
+  return absl::StrCat(seconds / kDay, "d");
 }
 
 std::string FormatGain(double gain) { return absl::StrFormat("%.4f", gain); }
