@@ -1,4 +1,4 @@
-// jobs list|get|cancel.
+// jobs list|get|cancel|delete.
 #include <memory>
 
 #include "client/command_util.h"
@@ -77,6 +77,20 @@ int Cancel(Connection& connection, const JobFlags& flags) {
   return kExitOk;
 }
 
+int Delete(Connection& connection, const JobFlags& flags) {
+  absl::StatusOr<std::string> name = NormalizeName(kJobs, flags.job);
+  if (!name.ok()) return ReportLocalError(name.status());
+  pb::DeleteJobRequest request;
+  request.set_name(*name);
+  google::protobuf::Empty empty;
+  auto context = connection.CallContext();
+  if (grpc::Status s = connection.stub().DeleteJob(context.get(), request, &empty); !s.ok()) {
+    return ReportRpcError(s);
+  }
+  PrintOne(connection.options(), empty, [&](std::ostream& out) { out << *name << " deleted\n"; });
+  return kExitOk;
+}
+
 }  // namespace
 
 void AddJobCommands(CLI::App& app, Action& action) {
@@ -97,6 +111,10 @@ void AddJobCommands(CLI::App& app, Action& action) {
   CLI::App* cancel = jobs->add_subcommand("cancel", "Cancel a queued or running job");
   cancel->add_option("JOB", flags->job, "ID or jobs/ID")->required();
   SetAction(cancel, action, [flags](Connection& c) { return Cancel(c, *flags); });
+
+  CLI::App* remove = jobs->add_subcommand("delete", "Delete an ended job and its events");
+  remove->add_option("JOB", flags->job, "ID or jobs/ID")->required();
+  SetAction(remove, action, [flags](Connection& c) { return Delete(c, *flags); });
 }
 
 }  // namespace prclient

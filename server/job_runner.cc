@@ -112,6 +112,7 @@ class JobObserver final : public PolicyReuseObserver {
     t->set_average_gain(gain_sum_ / (trial + 1));
     t->set_steps(outcome.steps);
     t->set_reached_goal(outcome.reached_goal);
+    t->set_total_trials(job_.spec().total_trials().value());
     pb::JobProgress* p = job_.mutable_progress();
     p->set_trials_done(trial + 1);
     p->set_phase(t->phase());

@@ -330,6 +330,15 @@ grpc::Status PolicyReuseService::CancelJob(grpc::ServerContext* context,
   return grpc::Status::OK;
 }
 
+grpc::Status PolicyReuseService::DeleteJob(grpc::ServerContext* context,
+                                           const pb::DeleteJobRequest* request,
+                                           google::protobuf::Empty*) {
+  if (auto s = Admit(context); !s.ok()) return s;
+  auto id = ParseJobName("name", request->name());
+  if (!id.ok()) return ToGrpc(id.status());
+  return ToGrpc(store_.DeleteJob(*id));
+}
+
 grpc::Status PolicyReuseService::WatchJob(grpc::ServerContext* context,
                                           const pb::WatchJobRequest* request,
                                           grpc::ServerWriter<pb::JobEvent>* writer) {

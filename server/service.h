@@ -54,6 +54,8 @@ class PolicyReuseService final : public pb::PolicyReuse::Service {
   grpc::Status ListJobs(grpc::ServerContext*, const pb::ListJobsRequest*,
                         pb::ListJobsResponse*) override;
   grpc::Status CancelJob(grpc::ServerContext*, const pb::CancelJobRequest*, pb::Job*) override;
+  grpc::Status DeleteJob(grpc::ServerContext*, const pb::DeleteJobRequest*,
+                         google::protobuf::Empty*) override;
   grpc::Status WatchJob(grpc::ServerContext*, const pb::WatchJobRequest*,
                         grpc::ServerWriter<pb::JobEvent>*) override;
 

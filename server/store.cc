@@ -518,6 +518,25 @@ absl::Status Store::UpdateJob(const pb::Job& job, const std::vector<pb::JobEvent
   return s;
 }
 
+absl::Status Store::DeleteJob(int64_t id) {
+  return Write([&](Connection& db) -> absl::Status {
+    auto find = db.Prepare("SELECT state FROM jobs WHERE id = ?");
+    if (!find.ok()) return find.status();
+    find->Bind(1, id);
+    auto row = find->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return absl::NotFoundError(absl::StrCat("jobs/", id, " does not exist"));
+    const auto state = static_cast<pb::JobState>(find->ColumnInt(0));
+    if (state == pb::QUEUED || state == pb::RUNNING) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "jobs/", id, " is ", pb::JobState_Name(state), "; cancel it before deleting it"));
+    }
+    auto del = db.Prepare("DELETE FROM jobs WHERE id = ?");
+    if (!del.ok()) return del.status();
+    return del->Bind(1, id).Run();
+  });
+}
+
 absl::StatusOr<std::vector<pb::JobEvent>> Store::ReadEvents(int64_t job_id, int64_t after_sequence,
                                                             int limit) {
   std::vector<pb::JobEvent> events;

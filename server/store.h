@@ -84,6 +84,8 @@ class Store {
   // set it is added to the library in the same transaction.
   absl::Status UpdateJob(const pb::Job& job, const std::vector<pb::JobEvent>& events,
                          const pb::Policy* policy = nullptr, const std::string* q_binary = nullptr);
+  // Deletes an ended job with its events; FAILED_PRECONDITION otherwise.
+  absl::Status DeleteJob(int64_t id);
   // Events with sequence > after_sequence, in order, at most `limit`.
   absl::StatusOr<std::vector<pb::JobEvent>> ReadEvents(int64_t job_id, int64_t after_sequence,
                                                        int limit);

@@ -66,5 +66,27 @@ TEST_F(CancelTest, RunningAndQueuedJobsEndCancelled) {
   EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
 }
 
+TEST_F(CancelTest, OnlyEndedJobsCanBeDeleted) {
+  pb::JobSpec long_spec = OfficeSpec(12, 15);
+  long_spec.mutable_total_trials()->set_value(1000000);
+  const pb::Job running = Submit(*stub_, long_spec);
+  const auto remove = [&](const std::string& name) {
+    grpc::ClientContext context;
+    pb::DeleteJobRequest request;
+    request.set_name(name);
+    google::protobuf::Empty out;
+    return stub_->DeleteJob(&context, request, &out);
+  };
+  const grpc::Status busy = remove(running.name());
+  EXPECT_EQ(busy.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_NE(busy.error_message().find("cancel it"), std::string::npos);
+  grpc::Status status;
+  Cancel(running.name(), &status);
+  ASSERT_TRUE(status.ok());
+  EXPECT_TRUE(remove(running.name()).ok());
+  EXPECT_EQ(remove(running.name()).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(remove("jobs/x").error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+}
+
 }  // namespace
 }  // namespace policy_reuse::testing

@@ -201,6 +201,24 @@ TEST_F(ValidationTest, DomainsValidateMapsAndProtectUse) {
   EXPECT_EQ(used.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << used.error_message();
   EXPECT_EQ(remove("domains/office").error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_EQ(remove("domains/none").error_code(), grpc::StatusCode::NOT_FOUND);
+  // Once its job is deleted, the domain goes too (the job learned a policy
+  // there, so that goes first).
+  {
+    grpc::ClientContext context;
+    pb::DeleteJobRequest request;
+    request.set_name(job.name());
+    google::protobuf::Empty out;
+    ASSERT_TRUE(stub_->DeleteJob(&context, request, &out).ok());
+  }
+  {
+    grpc::ClientContext context;
+    pb::DeletePolicyRequest request;
+    request.set_name("policies/job-" + job.name().substr(5));
+    google::protobuf::Empty out;
+    ASSERT_TRUE(stub_->DeletePolicy(&context, request, &out).ok());
+  }
+  EXPECT_TRUE(remove("domains/tiny").ok());
+  EXPECT_EQ(Watch(*stub_, job.name()).status.error_code(), grpc::StatusCode::NOT_FOUND);
   ASSERT_TRUE(create("spare", "#####\n#...#\n#####\n").ok());
   EXPECT_TRUE(remove("domains/spare").ok());
 }
