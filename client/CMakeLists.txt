@@ -1,5 +1,6 @@
-# prclient, the command-line client. It speaks only the public API in proto/:
-# no server or common/ code, so it shows what any other client can do.
+# prclient, the command-line client. It speaks only the public API in proto/
+# (no server code), so it shows what any other client can do; from common/ it
+# takes only pr_codec, the file formats that `policies export` writes.
 find_package(CLI11 CONFIG REQUIRED)
 
 add_library(prclient_lib STATIC
@@ -23,7 +24,7 @@ add_library(prclient_lib STATIC
 )
 target_include_directories(prclient_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(prclient_lib
-  PUBLIC pr_proto PkgConfig::GRPCPP CLI11::CLI11
+  PUBLIC pr_proto pr_codec PkgConfig::GRPCPP CLI11::CLI11
          absl::status absl::statusor absl::strings absl::str_format absl::time
   PRIVATE nlohmann_json::nlohmann_json
 )

@@ -1,5 +1,14 @@
 # The learning core: domains, Q-learning, exploration strategies, pi-reuse,
 # Policy Reuse and experiments. Knows nothing of gRPC or SQLite.
+# The Q table and its file formats alone, for clients that read and write
+# exported policies without the rest of the core.
+add_library(pr_codec policy_codec.cc q_table.cc)
+target_include_directories(pr_codec PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(pr_codec
+  PUBLIC absl::status absl::statusor absl::strings
+  PRIVATE nlohmann_json::nlohmann_json
+)
+
 add_library(pr_core
   environment.cc
   converged_policy.cc
@@ -9,15 +18,13 @@ add_library(pr_core
   grid_map.cc
   office.cc
   parallel.cc
-  policy_codec.cc
   policy_reuse.cc
   q_learning.cc
-  q_table.cc
   statistics.cc
   task.cc
 )
 target_include_directories(pr_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pr_core
-  PUBLIC absl::status absl::statusor absl::strings
-  PRIVATE nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC pr_codec absl::status absl::statusor absl::strings
+  PRIVATE Threads::Threads
 )

@@ -14,14 +14,12 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "common/action.h"
 #include "common/grid_map.h"
 #include "common/random.h"
 #include "common/task.h"
 
 namespace policy_reuse {
-
-enum Action : int { kNorth = 0, kEast = 1, kSouth = 2, kWest = 3 };
-inline constexpr int kNumActions = 4;
 
 struct Dynamics {
   double step_size = 1.0;

@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "common/environment.h"
+#include "common/action.h"
 #include "common/random.h"
 
 namespace policy_reuse {
