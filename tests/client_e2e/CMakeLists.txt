@@ -10,3 +10,13 @@ if(TARGET prserver)
                    $<TARGET_FILE:prserver> $<TARGET_FILE:prclient>)
   set_tests_properties(client_e2e PROPERTIES TIMEOUT 300 LABELS "client;service")
 endif()
+
+if(TARGET prserver)
+  foreach(language python node)
+    add_test(NAME ${language}_client_example
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/other_languages_test.sh
+                     $<TARGET_FILE:prserver> ${language})
+    set_tests_properties(${language}_client_example PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+                         LABELS "client;service")
+  endforeach()
+endif()
