@@ -1,0 +1,13 @@
+# End-to-end benchmark of the service: starts a real prserver and drives it
+# through the generated gRPC client. See docs/performance.md, "Service (end
+# to end)".
+add_executable(pr_bench_service
+  bench_report.cc
+  bench_server.cc
+  service_bench.cc
+)
+target_include_directories(pr_bench_service PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(pr_bench_service PRIVATE pr_core pr_proto absl::flags absl::flags_parse
+                                               absl::flags_usage absl::str_format absl::time)
+target_compile_definitions(pr_bench_service PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>")
+add_dependencies(pr_bench_service prserver)
