@@ -1,5 +1,6 @@
 # The service: adapts the learning core to gRPC and SQLite.
 add_library(pr_server
+  events.cc
   job_runner.cc
   job_stream.cc
   log.cc

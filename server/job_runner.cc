@@ -11,15 +11,13 @@
 #include "common/evaluation.h"
 #include "common/policy_codec.h"
 #include "common/policy_reuse.h"
-#include "google/protobuf/util/time_util.h"
+#include "server/events.h"
 #include "server/log.h"
 #include "server/names.h"
 #include "server/validation.h"
 
 namespace policy_reuse::server {
 namespace {
-
-using google::protobuf::util::TimeUtil;
 
 // Numbers a job's events, stores them in batches and publishes each batch
 // once committed. Events whose sequence is already in the store (a resumed
@@ -34,7 +32,7 @@ class EventSink {
     if (sequence <= stored_) return;
     event.set_job(job_.name());
     event.set_sequence(sequence);
-    *event.mutable_time() = TimeUtil::GetCurrentTime();
+    *event.mutable_time() = Now();
     pending_.push_back(std::move(event));
   }
 
@@ -74,13 +72,6 @@ class EventSink {
   std::vector<pb::JobEvent> pending_;
   absl::Time last_flush_ = absl::Now();
 };
-
-pb::JobEvent StateEvent(pb::JobState state, absl::string_view reason) {
-  pb::JobEvent e;
-  e.mutable_state_change()->set_state(state);
-  e.mutable_state_change()->set_reason(std::string(reason));
-  return e;
-}
 
 pb::Phase ToProto(ReusePhase phase) {
   switch (phase) {
@@ -212,7 +203,7 @@ void RunJob(Store& store, StreamRegistry& streams, int64_t job_id, JobControl& c
     // Trial events first, so a failure to add the policy loses none of them.
     absl::Status s = sink.Flush();
     job.set_state(state);
-    *job.mutable_end_time() = TimeUtil::GetCurrentTime();
+    *job.mutable_end_time() = Now();
     sink.Emit(StateEvent(state, reason));
     if (s.ok()) s = sink.Flush(policy, q_binary);
     if (!s.ok() && policy != nullptr) {
@@ -230,7 +221,7 @@ void RunJob(Store& store, StreamRegistry& streams, int64_t job_id, JobControl& c
   };
 
   job.set_state(pb::RUNNING);
-  if (!job.has_start_time()) *job.mutable_start_time() = TimeUtil::GetCurrentTime();
+  if (!job.has_start_time()) *job.mutable_start_time() = Now();
   sink.Emit(StateEvent(pb::RUNNING, ""));
 
   auto inputs = LoadInputs(store, spec);
@@ -295,7 +286,7 @@ void RunJob(Store& store, StreamRegistry& streams, int64_t job_id, JobControl& c
         policy.set_measured_gain(test.mean_gain);
         policy.set_num_states(result->learned.num_states());
         policy.set_checksum(Crc32(q_binary));
-        *policy.mutable_create_time() = TimeUtil::GetCurrentTime();
+        *policy.mutable_create_time() = Now();
         r->set_learned_policy(policy.name());
       }
       pb::JobEvent completed;

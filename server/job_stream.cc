@@ -6,8 +6,12 @@ namespace policy_reuse::server {
 
 void JobStream::Publish(const std::vector<policyreuse::v1::JobEvent>& events) {
   if (events.empty()) return;
+  std::vector<EventPtr> shared;
+  shared.reserve(events.size());
+  for (const auto& e : events)
+    shared.push_back(std::make_shared<const policyreuse::v1::JobEvent>(e));
   absl::MutexLock lock(&mu_);
-  for (const auto& e : events) events_.push_back(e);
+  for (auto& e : shared) events_.push_back(std::move(e));
   last_ = events.back().sequence();
   while (events_.size() > window_) events_.pop_front();
 }
@@ -32,7 +36,7 @@ JobStream::Batch JobStream::Next(int64_t after, size_t max, absl::Duration timeo
     batch.finished = finished_;
     return batch;
   }
-  const int64_t first_held = events_.empty() ? last_ + 1 : events_.front().sequence();
+  const int64_t first_held = events_.empty() ? last_ + 1 : events_.front()->sequence();
   if (after + 1 < first_held) {
     batch.read_store = true;
     return batch;

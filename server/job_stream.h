@@ -34,8 +34,12 @@ class JobStream {
   // No more events will come.
   void Finish();
 
+  // Events are shared, immutable, so handing a batch to a watcher copies
+  // pointers only and the job's Publish never waits behind a long copy.
+  using EventPtr = std::shared_ptr<const policyreuse::v1::JobEvent>;
+
   struct Batch {
-    std::vector<policyreuse::v1::JobEvent> events;
+    std::vector<EventPtr> events;
     bool read_store = false;  // Events after `after` have left the window.
     bool finished = false;    // And none are left to send.
   };
@@ -47,7 +51,7 @@ class JobStream {
  private:
   const size_t window_;
   mutable absl::Mutex mu_;
-  std::deque<policyreuse::v1::JobEvent> events_ ABSL_GUARDED_BY(mu_);
+  std::deque<EventPtr> events_ ABSL_GUARDED_BY(mu_);
   int64_t last_ ABSL_GUARDED_BY(mu_);
   bool finished_ ABSL_GUARDED_BY(mu_) = false;
 };

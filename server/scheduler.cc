@@ -4,29 +4,11 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "google/protobuf/util/time_util.h"
+#include "server/events.h"
 #include "server/log.h"
 #include "server/names.h"
 
 namespace policy_reuse::server {
-namespace {
-
-using google::protobuf::util::TimeUtil;
-
-pb::JobEvent StateEvent(pb::JobState state, absl::string_view reason) {
-  pb::JobEvent e;
-  e.mutable_state_change()->set_state(state);
-  e.mutable_state_change()->set_reason(std::string(reason));
-  *e.mutable_time() = TimeUtil::GetCurrentTime();
-  return e;
-}
-
-bool IsTerminal(pb::JobState s) {
-  return s == pb::SUCCEEDED || s == pb::FAILED || s == pb::CANCELLED;
-}
-
-}  // namespace
-
 absl::Status Scheduler::Start() {
   auto interrupted = store_.JobIdsInState(pb::RUNNING);
   if (!interrupted.ok()) return interrupted.status();
@@ -52,25 +34,34 @@ absl::Status Scheduler::Start() {
 }
 
 absl::StatusOr<pb::Job> Scheduler::Submit(const pb::JobSpec& spec, const std::string& request_id) {
-  absl::MutexLock lock(&mu_);
-  if (stop_.load()) return absl::UnavailableError("the server is shutting down");
-  const int active = static_cast<int>(queue_.size() + running_.size());
-  if (active >= options_.queue_limit) {
-    return absl::ResourceExhaustedError(absl::StrCat("the job queue is full: ", active,
-                                                     " jobs are queued or running (limit ",
-                                                     options_.queue_limit, "); retry later"));
+  {
+    // Reserve a place, so concurrent submissions insert into the store in
+    // parallel rather than one at a time under the lock.
+    absl::MutexLock lock(&mu_);
+    if (stop_.load()) return absl::UnavailableError("the server is shutting down");
+    const int active = static_cast<int>(queue_.size() + running_.size()) + reserved_;
+    if (active >= options_.queue_limit) {
+      return absl::ResourceExhaustedError(absl::StrCat("the job queue is full: ", active,
+                                                       " jobs are queued or running (limit ",
+                                                       options_.queue_limit, "); retry later"));
+    }
+    ++reserved_;
   }
   pb::Job job;
   job.set_state(pb::QUEUED);
   *job.mutable_spec() = spec;
   job.mutable_progress()->set_trials_total(spec.total_trials().value());
-  *job.mutable_create_time() = TimeUtil::GetCurrentTime();
+  *job.mutable_create_time() = Now();
   pb::JobEvent first = StateEvent(pb::QUEUED, "submitted");
   first.set_sequence(1);
   bool existed = false;
   auto id = store_.InsertJob(job, first, request_id, &existed);
+  {
+    absl::MutexLock lock(&mu_);
+    --reserved_;
+    if (id.ok() && !existed) queue_.push_back(*id);
+  }
   if (!id.ok()) return id.status();
-  if (!existed) queue_.push_back(*id);
   return store_.GetJob(*id);
 }
 
@@ -87,7 +78,7 @@ absl::StatusOr<pb::Job> Scheduler::Cancel(int64_t job_id) {
     if (queued != queue_.end()) {
       queue_.erase(queued);
       job->set_state(pb::CANCELLED);
-      *job->mutable_end_time() = TimeUtil::GetCurrentTime();
+      *job->mutable_end_time() = Now();
       pb::JobEvent e = StateEvent(pb::CANCELLED, "cancelled by request while queued");
       e.set_job(job->name());
       e.set_sequence(job->last_sequence() + 1);

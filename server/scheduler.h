@@ -66,6 +66,7 @@ class Scheduler {
   absl::Mutex mu_;
   std::deque<int64_t> queue_ ABSL_GUARDED_BY(mu_);
   std::map<int64_t, std::shared_ptr<JobControl>> running_ ABSL_GUARDED_BY(mu_);
+  int reserved_ ABSL_GUARDED_BY(mu_) = 0;  // Submissions being stored.
   std::vector<std::thread> workers_;
 };
 

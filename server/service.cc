@@ -10,7 +10,7 @@
 #include "common/evaluation.h"
 #include "common/grid_map.h"
 #include "common/policy_codec.h"
-#include "google/protobuf/util/time_util.h"
+#include "server/events.h"
 #include "server/job_runner.h"
 #include "server/names.h"
 #include "server/validation.h"
@@ -18,20 +18,17 @@
 namespace policy_reuse::server {
 namespace {
 
-using google::protobuf::util::TimeUtil;
-
 // Largest accepted map text: a 1024x1024 map with line breaks.
 constexpr size_t kMaxMapBytes = 1025 * 1024 + 16;
 constexpr int kEventBatch = 256;
-
-bool IsTerminal(pb::JobState s) {
-  return s == pb::SUCCEEDED || s == pb::FAILED || s == pb::CANCELLED;
-}
 
 absl::Status WithField(absl::string_view field, const absl::Status& s) {
   if (s.ok()) return s;
   return absl::Status(s.code(), absl::StrCat(field, ": ", s.message()));
 }
+
+const pb::JobEvent& Deref(const pb::JobEvent& e) { return e; }
+const pb::JobEvent& Deref(const JobStream::EventPtr& e) { return *e; }
 
 // Fills greedy_actions and the Q table of the FULL view.
 void FillFullView(const QTable& q, pb::Policy* policy) {
@@ -86,7 +83,7 @@ grpc::Status PolicyReuseService::CreateDomain(grpc::ServerContext* context,
   domain.set_width(map->width());
   domain.set_height(map->height());
   domain.set_num_states(map->num_cells());
-  *domain.mutable_create_time() = TimeUtil::GetCurrentTime();
+  *domain.mutable_create_time() = Now();
   if (auto s = store_.CreateDomain(domain); !s.ok()) return ToGrpc(s);
   *response = std::move(domain);
   return grpc::Status::OK;
@@ -174,7 +171,7 @@ grpc::Status PolicyReuseService::ImportPolicy(grpc::ServerContext* context,
   policy.set_num_states(q->num_states());
   const std::string bytes = EncodeQTableBinary(*q);
   policy.set_checksum(Crc32(bytes));
-  *policy.mutable_create_time() = TimeUtil::GetCurrentTime();
+  *policy.mutable_create_time() = Now();
   if (auto s = store_.InsertPolicy(policy, bytes); !s.ok()) return ToGrpc(s);
   *response = std::move(policy);
   return grpc::Status::OK;
@@ -351,9 +348,17 @@ grpc::Status PolicyReuseService::WatchJob(grpc::ServerContext* context,
   }
   if (auto job = store_.GetJob(*id); !job.ok()) return ToGrpc(job.status());
   int64_t after = request->after_sequence();
-  const auto send = [&](const std::vector<pb::JobEvent>& events) {
-    for (const pb::JobEvent& e : events) {
-      if (!writer->Write(e)) return false;
+  bool first_message = true;
+  // Sends a batch, letting gRPC coalesce all but its last event into one
+  // write (one system call per batch, not per event). The stream's first
+  // message always goes out at once, so the client sees the stream open.
+  const auto send = [&](const auto& events) {
+    for (size_t i = 0; i < events.size(); ++i) {
+      const pb::JobEvent& e = Deref(events[i]);
+      grpc::WriteOptions options;
+      if (!first_message && i + 1 < events.size()) options.set_buffer_hint();
+      if (!writer->Write(e, options)) return false;
+      first_message = false;
       after = e.sequence();
     }
     return true;

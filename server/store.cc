@@ -9,8 +9,8 @@
 #include "absl/strings/str_join.h"
 #include "common/office.h"
 #include "common/policy_codec.h"
-#include "google/protobuf/util/time_util.h"
 #include "nlohmann/json.hpp"
+#include "server/events.h"
 
 namespace policy_reuse::server {
 namespace {
@@ -183,7 +183,7 @@ absl::Status Store::EnsureOfficeDomain() {
   office.set_height(OfficeMap().height());
   office.set_num_states(OfficeMap().num_cells());
   office.set_builtin(true);
-  *office.mutable_create_time() = google::protobuf::util::TimeUtil::GetCurrentTime();
+  *office.mutable_create_time() = Now();
   return Write([&](Connection& db) -> absl::Status {
     auto stmt =
         db.Prepare("INSERT OR IGNORE INTO domains(id, builtin, data) VALUES('office', 1, ?)");
@@ -348,7 +348,8 @@ absl::StatusOr<Page<pb::Policy>> Store::ListPolicies(const PolicyFilter& filter,
     if (!filter.domain_id.empty()) stmt->Bind(i++, filter.domain_id);
     if (!filter.goals_key.empty()) stmt->Bind(i++, filter.goals_key);
     for (const auto& [k, v] : filter.labels) {
-      stmt->Bind(i++, absl::StrCat("$.\"", k, "\"")).Bind(i++, v);
+      stmt->Bind(i++, absl::StrCat("$.\"", k, "\""));
+      stmt->Bind(i++, v);
     }
     stmt->Bind(i++, static_cast<int64_t>(page_size) + 1);
     return ReadPage(*stmt, page_size, "policy", page);

@@ -45,7 +45,9 @@ TEST_F(FlowTest, SubmitWatchFetchAndReuse) {
       last_trial = e.trial().trial();
       last_average = e.trial().average_gain();
       if (e.trial().phase() == pb::SELECTION) ++selection_trials;
-      if (e.trial().phase() == pb::REUSE) EXPECT_EQ(e.trial().candidate_policy(), selected);
+      if (e.trial().phase() == pb::REUSE) {
+        EXPECT_EQ(e.trial().candidate_policy(), selected);
+      }
     }
   }
   EXPECT_EQ(scored, (std::vector<std::string>{"policies/omega1", "policies/omega2",

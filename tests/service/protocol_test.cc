@@ -84,6 +84,7 @@ TEST_F(ProtocolTest, ListsPageThroughEveryItemOnce) {
     spec.mutable_total_trials()->set_value(5);
     spec.set_from_scratch(true);
     spec.set_policy_id("pol-" + std::to_string(i));
+    (*spec.mutable_policy_labels())["parity"] = i % 2 == 0 ? "even" : "odd";
     WaitForState(*stub_, Submit(*stub_, spec).name(), pb::SUCCEEDED);
   }
   std::vector<std::string> names;
@@ -112,12 +113,27 @@ TEST_F(ProtocolTest, ListsPageThroughEveryItemOnce) {
   EXPECT_FALSE(jobs.next_page_token().empty());
 
   // Filters by label and by task.
+  {
+    grpc::ClientContext context;
+    pb::ListPoliciesRequest by_label;
+    (*by_label.mutable_labels())["parity"] = "odd";
+    pb::ListPoliciesResponse odd;
+    ASSERT_TRUE(stub_->ListPolicies(&context, by_label, &odd).ok());
+    ASSERT_EQ(odd.policies_size(), 3);
+    EXPECT_EQ(odd.policies(0).name(), "policies/pol-1");
+    EXPECT_EQ(odd.policies(2).labels().at("parity"), "odd");
+  }
   grpc::ClientContext c2;
   pb::ListPoliciesRequest by_task;
   *by_task.mutable_task() = TaskAt(1, 1);
   pb::ListPoliciesResponse none;
   ASSERT_TRUE(stub_->ListPolicies(&c2, by_task, &none).ok());
   EXPECT_EQ(none.policies_size(), 0);
+  grpc::ClientContext c3;
+  *by_task.mutable_task() = TaskAt(12, 15);
+  pb::ListPoliciesResponse all;
+  ASSERT_TRUE(stub_->ListPolicies(&c3, by_task, &all).ok());
+  EXPECT_EQ(all.policies_size(), 7);
 }
 
 class AuthTest : public ServiceTest {

@@ -15,10 +15,14 @@ class RestartTest : public ServiceTest {
   void ExpectEachTrialOnce(const std::vector<pb::JobEvent>& events, int trials) {
     std::set<int> seen;
     for (const auto& e : events) {
-      if (e.has_trial()) EXPECT_TRUE(seen.insert(e.trial().trial()).second) << e.trial().trial();
+      if (e.has_trial()) {
+        EXPECT_TRUE(seen.insert(e.trial().trial()).second) << e.trial().trial();
+      }
     }
     EXPECT_EQ(static_cast<int>(seen.size()), trials);
-    if (!seen.empty()) EXPECT_EQ(*seen.rbegin(), trials);
+    if (!seen.empty()) {
+      EXPECT_EQ(*seen.rbegin(), trials);
+    }
   }
 
   // The learned Q table of a finished job.
