@@ -98,9 +98,12 @@ bool Environment::MoveIsBlocked(Position from, Position to) const {
 }
 
 StepResult Environment::Step(Action action, Rng& rng) {
+  // Both coordinates' noise from one 64-bit draw, 32 bits each: far finer
+  // than the noise needs, and one engine call fewer on the hottest path.
   const double n = dynamics_.noise;
-  const double nx = UniformIn(rng, -n, n);
-  const double ny = UniformIn(rng, -n, n);
+  const uint64_t bits = rng();
+  const double nx = -n + 2 * n * (static_cast<double>(bits >> 32) * 0x1.0p-32);
+  const double ny = -n + 2 * n * (static_cast<double>(bits & 0xffffffffu) * 0x1.0p-32);
   return StepWithNoise(action, nx, ny);
 }
 

@@ -99,11 +99,13 @@ class BoltzmannExplorer final : public Explorer {
   void BeginTrial(int trial) override { tau_ = schedule_.At(trial); }
   Action Choose(const QTable& q, int state, Rng& rng) override {
     // Shift by the maximum so that exp never overflows, whatever tau is.
+    if (tau_ == 0) return RandomAction(rng);  // exp(0) everywhere: uniform.
     const double best = q.MaxValue(state);
     double weights[kNumActions];
     double total = 0;
     for (int a = 0; a < kNumActions; ++a) {
-      weights[a] = std::exp(tau_ * (q.at(state, a) - best));
+      const double advantage = q.at(state, a) - best;
+      weights[a] = advantage == 0 ? 1.0 : std::exp(tau_ * advantage);
       total += weights[a];
     }
     double u = UniformUnit(rng) * total;
