@@ -529,19 +529,30 @@ void AddCoreRow(Table& table, const std::string& label, int trials, const CoreRu
                 Fixed(run.seconds, 2) + " / - / -", "-", "-", "-", "ok"});
 }
 
+// Starts `server` and imports the converged office library Pi1..Pi4 (their
+// names into `library`); null (after saying why) when either fails.
+std::unique_ptr<Stub> StartWithLibrary(BenchServer& server, const Config& config,
+                                       std::vector<std::string>* library) {
+  if (auto s = server.Start(); !s.ok()) {
+    std::printf("cannot start prserver: %s\n", std::string(s.message()).c_str());
+    return nullptr;
+  }
+  auto control = server.NewStub();
+  auto imported = ImportLibrary(*control, config.converge_trials_per_alpha);
+  if (!imported.ok()) {
+    std::printf("%s\n", std::string(imported.status().message()).c_str());
+    return nullptr;
+  }
+  *library = *std::move(imported);
+  return control;
+}
+
 int ScenarioWatch(const Config& config) {
   std::printf("\n## watch: trial events through WatchJob (K = %d per job)\n\n", config.trials);
   BenchServer server(config.prserver, {absl::StrCat("--workers=", config.workers)});
-  if (auto s = server.Start(); !s.ok()) {
-    std::printf("cannot start prserver: %s\n", std::string(s.message()).c_str());
-    return 1;
-  }
-  auto control = server.NewStub();
-  auto library = ImportLibrary(*control, config.converge_trials_per_alpha);
-  if (!library.ok()) {
-    std::printf("%s\n", std::string(library.status().message()).c_str());
-    return 1;
-  }
+  std::vector<std::string> library;
+  auto control = StartWithLibrary(server, config, &library);
+  if (control == nullptr) return 1;
   Table table({"run", "watchers", "events each", "events/s per watcher", "events/s all watchers",
                "job trials/s", "job s", "job thread on CPU / waiting for CPU / other s",
                "last watcher done after job ms", "lag behind store p50 / p99 / max ms",
@@ -554,7 +565,7 @@ int ScenarioWatch(const Config& config) {
   reuse.set_skip_library(true);
   reuse.mutable_total_trials()->set_value(config.trials);
   reuse.mutable_selection_trials()->set_value(std::min(100, config.trials));
-  for (const auto& name : *library) reuse.add_candidate_policies(name);
+  for (const auto& name : library) reuse.add_candidate_policies(name);
 
   int failures = 0;
   const auto add = [&](const WatchRun& run) {
@@ -791,22 +802,15 @@ int ScenarioJobs(const Config& config) {
       "policies), %d jobs, %d workers\n\n",
       config.paper_jobs, config.workers);
   BenchServer server(config.prserver, {absl::StrCat("--workers=", config.workers)});
-  if (auto s = server.Start(); !s.ok()) {
-    std::printf("cannot start prserver: %s\n", std::string(s.message()).c_str());
-    return 1;
-  }
-  auto control = server.NewStub();
-  auto library = ImportLibrary(*control, config.converge_trials_per_alpha);
-  if (!library.ok()) {
-    std::printf("%s\n", std::string(library.status().message()).c_str());
-    return 1;
-  }
+  std::vector<std::string> library;
+  auto control = StartWithLibrary(server, config, &library);
+  if (control == nullptr) return 1;
   const auto spec_for = [&](int i) {
     pb::JobSpec spec = OmegaSpec(500 + i);
     spec.mutable_total_trials()->set_value(2000);
     spec.mutable_selection_trials()->set_value(100);
     spec.mutable_horizon()->set_value(100);
-    for (const auto& name : *library) spec.add_candidate_policies(name);
+    for (const auto& name : library) spec.add_candidate_policies(name);
     return spec;  // The learned policy joins the library, as by default.
   };
   Table table({"mode", "jobs", "wall s", "jobs/min", "s per job per worker", "mean test gain",
