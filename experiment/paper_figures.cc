@@ -241,6 +241,7 @@ absl::StatusOr<std::vector<const MethodResult*>> PaperFigures::Compute(
     }
   }
   std::vector<const MethodResult*> out;
+  out.reserve(methods.size());
   for (const MethodSpec& m : methods) out.push_back(cache_.at(m.name).get());
   return out;
 }
