@@ -53,8 +53,6 @@ class Scheduler {
   // be resumed by the next Start. Idempotent.
   void Shutdown();
 
-  bool stopping() const { return stop_.load(); }
-
  private:
   void WorkerLoop();
 
