@@ -207,8 +207,12 @@ run "policies get missing" 15 policies get nope
 
 # --- a watch that outlives the server ------------------------------------------
 # The job is long enough to be running through the restart, and is
-# cancelled once the watch has resumed, to keep the test short.
-run "restart job" 0 submit-task --domain office --goal 20,4 --from-scratch --total-trials 1000000
+# cancelled once the watch has resumed, to keep the test short. gamma 0
+# keeps the greedy policy a random walk away from the goal, so trials stay
+# near H = 1000 steps and the job runs for minutes however fast the server
+# streams (with the defaults it could end within seconds).
+run "restart job" 0 submit-task --domain office --goal 20,4 --from-scratch --total-trials 1000000 \
+  --gamma 0 --horizon 1000
 RJOB=$OUT
 "$PRCLIENT" watch "$RJOB" --events >"$WORK/restart.out" 2>"$WORK/restart.err" &
 WATCHER=$!
