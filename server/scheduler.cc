@@ -62,7 +62,11 @@ absl::StatusOr<pb::Job> Scheduler::Submit(const pb::JobSpec& spec, const std::st
     if (id.ok() && !existed) queue_.push_back(*id);
   }
   if (!id.ok()) return id.status();
-  return store_.GetJob(*id);
+  if (existed) return store_.GetJob(*id);
+  // The job as stored, QUEUED: a worker may already have picked it up.
+  job.set_name(JobName(*id));
+  job.set_last_sequence(1);
+  return job;
 }
 
 absl::StatusOr<pb::Job> Scheduler::Cancel(int64_t job_id) {
