@@ -20,6 +20,7 @@ add_library(pr_core
   parallel.cc
   policy_reuse.cc
   q_learning.cc
+  random.cc
   statistics.cc
   task.cc
 )

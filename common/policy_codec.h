@@ -36,6 +36,14 @@ absl::StatusOr<QTable> DecodeQTableJson(absl::string_view json);
 // CRC-32 (IEEE 802.3, as zlib) of `bytes`.
 uint32_t Crc32(absl::string_view bytes);
 
+// A policy's checksum (the API's Policy.checksum): the CRC-32 of its binary
+// encoding without the 4-byte trailer, which is also the value that trailer
+// holds. A client recomputes it from exported BINARY bytes as
+// zlib.crc32(data[:-4]) (or reads data[-4:] as a little-endian u32). Tables
+// that differ in any value have different checksums but for CRC collisions.
+// 0 for input shorter than a trailer.
+uint32_t QTableChecksum(absl::string_view binary);
+
 }  // namespace policy_reuse
 
 #endif  // POLICY_REUSE_COMMON_POLICY_CODEC_H_

@@ -60,10 +60,70 @@ absl::Status ValidatePolicyReuse(const PolicyReuseConfig& config, int num_candid
   return absl::OkStatus();
 }
 
+namespace {
+
+// One learning process of a run: pi-reuse of one candidate (while selecting,
+// or in the reuse phase) or learning from scratch. A run is a sequence of
+// them, trials [begin, begin + length) of the whole run.
+struct Segment {
+  ReusePhase phase;
+  int candidate;  // -1 from scratch.
+  int begin;
+  int length;
+};
+
+std::vector<Segment> PlanSegments(int num_candidates, const PolicyReuseConfig& config) {
+  const int n = num_candidates;
+  if (n == 0) {
+    return {{ReusePhase::kScratch, -1, 0, config.selection_trials + config.reuse_trials}};
+  }
+  std::vector<Segment> plan;
+  const int per_candidate = config.selection_trials / n;
+  for (int i = 0; i < n; ++i) {
+    plan.push_back({ReusePhase::kSelection, i, i * per_candidate, per_candidate});
+  }
+  plan.push_back({ReusePhase::kReuse, -1, n * per_candidate,
+                  config.reuse_trials + config.selection_trials % n});
+  return plan;
+}
+
+// The candidate with the highest W; ties go to the earlier one, so the
+// choice is deterministic.
+int ChooseBest(const std::vector<double>& similarity) {
+  int chosen = -1;
+  for (int i = 0; i < static_cast<int>(similarity.size()); ++i) {
+    if (chosen < 0 || similarity[i] > similarity[chosen]) chosen = i;
+  }
+  return chosen;
+}
+
+// The segment a checkpoint stands inside of, or an error when it cannot be
+// a checkpoint of this plan.
+absl::StatusOr<int> SegmentOfCheckpoint(const std::vector<Segment>& plan,
+                                        const PolicyReuseCheckpoint& checkpoint, int num_states) {
+  for (int s = 0; s < static_cast<int>(plan.size()); ++s) {
+    const Segment& seg = plan[s];
+    if (checkpoint.trials_done <= seg.begin || checkpoint.trials_done >= seg.begin + seg.length) {
+      continue;
+    }
+    const size_t scored = seg.phase == ReusePhase::kSelection ? static_cast<size_t>(s)
+                          : seg.phase == ReusePhase::kReuse   ? plan.size() - 1
+                                                              : 0;
+    if (checkpoint.similarity.size() != scored) break;
+    if (checkpoint.learning.num_states() != num_states) break;
+    return s;
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat("the checkpoint at trial ", checkpoint.trials_done, " does not fit this run"));
+}
+
+}  // namespace
+
 absl::StatusOr<PolicyReuseResult> RunPolicyReuse(Environment& env,
                                                  const std::vector<const QTable*>& candidates,
                                                  const PolicyReuseConfig& config, Rng& rng,
-                                                 PolicyReuseObserver* observer) {
+                                                 PolicyReuseObserver* observer,
+                                                 const PolicyReuseCheckpoint* resume_from) {
   const int n = static_cast<int>(candidates.size());
   if (auto s = ValidatePolicyReuse(config, n, env.num_states()); !s.ok()) return s;
   for (int i = 0; i < n; ++i) {
@@ -77,52 +137,59 @@ absl::StatusOr<PolicyReuseResult> RunPolicyReuse(Environment& env,
   pi_reuse.psi = config.psi;
   pi_reuse.upsilon = config.upsilon;
 
+  const std::vector<Segment> plan = PlanSegments(n, config);
   PolicyReuseResult result;
+  result.trials_per_candidate = n > 0 ? config.selection_trials / n : 0;
   result.trials.reserve(static_cast<size_t>(config.selection_trials) + config.reuse_trials);
-  const auto report = [&](ReusePhase phase, int candidate) {
-    return [&result, observer, phase, candidate](int k, const TrialOutcome& o) {
-      const int trial = static_cast<int>(result.trials.size());
-      result.trials.push_back(o);
-      return observer == nullptr || observer->OnTrial(phase, candidate, trial, k, o);
-    };
-  };
-
-  if (n == 0) {
-    auto explorer = MakeExplorer(config.scratch_strategy);
-    if (!explorer.ok()) return explorer.status();
-    result.learned = QTable(env.num_states());
-    const int trials = config.selection_trials + config.reuse_trials;
-    result.cancelled = !Learn(env, result.learned, **explorer, config.learning, trials, rng,
-                              report(ReusePhase::kScratch, -1));
-    return result;
+  int first_segment = 0;
+  if (resume_from != nullptr) {
+    auto segment = SegmentOfCheckpoint(plan, *resume_from, env.num_states());
+    if (!segment.ok()) return segment.status();
+    if (auto s = LoadRngState(resume_from->rng_state, rng); !s.ok()) return s;
+    first_segment = *segment;
+    result.similarity = resume_from->similarity;
   }
 
-  result.trials_per_candidate = config.selection_trials / n;
-  double best = 0;
-  for (int i = 0; i < n; ++i) {
-    auto scored = PiReuse(env, *candidates[i], pi_reuse, config.learning,
-                          result.trials_per_candidate, rng, report(ReusePhase::kSelection, i));
-    if (!scored.ok()) return scored.status();
-    if (!scored->completed) {
+  for (int s = first_segment; s < static_cast<int>(plan.size()); ++s) {
+    Segment seg = plan[s];
+    const bool resumed = resume_from != nullptr && s == first_segment;
+    if (seg.phase == ReusePhase::kReuse) {
+      result.chosen = ChooseBest(result.similarity);
+      seg.candidate = result.chosen;
+      if (observer && !resumed) observer->OnSelected(result.chosen);
+    }
+    auto explorer = seg.phase == ReusePhase::kScratch
+                        ? MakeExplorer(config.scratch_strategy)
+                        : MakeExplorer(pi_reuse, candidates[seg.candidate], env.num_states());
+    if (!explorer.ok()) return explorer.status();
+    QTable q = resumed ? resume_from->learning : QTable(env.num_states());
+    double gain = resumed ? resume_from->segment_gain : 0.0;
+    const int first_trial = resumed ? resume_from->trials_done - seg.begin : 0;
+    const bool completed = Learn(
+        env, q, **explorer, config.learning, seg.length, rng,
+        [&](int k, const TrialOutcome& o) {
+          gain += o.gain;
+          const int trial = seg.begin + k;
+          result.trials.push_back(o);
+          if (observer == nullptr) return true;
+          if (!observer->OnTrial(seg.phase, seg.candidate, trial, k, o)) return false;
+          if (k + 1 < seg.length && observer->WantsCheckpoint(trial + 1)) {
+            observer->OnCheckpoint({trial + 1, result.similarity, gain, q, SaveRngState(rng)});
+          }
+          return true;
+        },
+        first_trial);
+    if (seg.phase != ReusePhase::kSelection) result.learned = std::move(q);
+    if (!completed) {
       result.cancelled = true;
       return result;
     }
-    result.similarity.push_back(scored->average_gain);
-    if (observer) observer->OnCandidateScored(i, scored->average_gain);
-    // Ties go to the earlier candidate, so the choice is deterministic.
-    if (result.chosen < 0 || scored->average_gain > best) {
-      result.chosen = i;
-      best = scored->average_gain;
+    if (seg.phase == ReusePhase::kSelection) {
+      const double w = seg.length > 0 ? gain / seg.length : 0.0;
+      result.similarity.push_back(w);
+      if (observer) observer->OnCandidateScored(seg.candidate, w);
     }
   }
-  if (observer) observer->OnSelected(result.chosen);
-
-  const int reuse_trials = config.reuse_trials + config.selection_trials % n;
-  auto learned = PiReuse(env, *candidates[result.chosen], pi_reuse, config.learning, reuse_trials,
-                         rng, report(ReusePhase::kReuse, result.chosen));
-  if (!learned.ok()) return learned.status();
-  result.cancelled = !learned->completed;
-  result.learned = std::move(learned->learned);
   return result;
 }
 

@@ -9,6 +9,7 @@
 #ifndef POLICY_REUSE_COMMON_POLICY_REUSE_H_
 #define POLICY_REUSE_COMMON_POLICY_REUSE_H_
 
+#include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -57,6 +58,22 @@ absl::Status ValidatePolicyReuse(const PolicyReuseConfig& config, int num_candid
 
 enum class ReusePhase { kSelection, kReuse, kScratch };
 
+// Where a run stands between two trials, with everything needed to go on so
+// that the rest of the run is exactly what it would have been had it never
+// stopped (same trials, same choice, same learned table, bit for bit).
+//
+// Checkpoints are taken only between two trials of the same pi-reuse (or
+// from-scratch) learning process, never at the end of a candidate's scoring
+// or of the selection phase, so the phase and the candidate follow from
+// `trials_done` alone.
+struct PolicyReuseCheckpoint {
+  int trials_done = 0;             // Over the whole run, both phases.
+  std::vector<double> similarity;  // W_i of every candidate scored so far.
+  double segment_gain = 0;         // Sum of gains of the current learning process.
+  QTable learning;                 // Its Q table.
+  std::string rng_state;           // SaveRngState of the run's generator.
+};
+
 // What the algorithm reports as it goes, for progress streams.
 class PolicyReuseObserver {
  public:
@@ -71,24 +88,37 @@ class PolicyReuseObserver {
   virtual void OnCandidateScored(int candidate, double similarity) = 0;
   // Once selection is over.
   virtual void OnSelected(int chosen) = 0;
+  // Asked after a trial when a checkpoint could be taken before the next
+  // one (`trials_done` trials are over); returning true makes the run call
+  // OnCheckpoint at once. Both are no-ops by default.
+  virtual bool WantsCheckpoint(int /*trials_done*/) { return false; }
+  virtual void OnCheckpoint(const PolicyReuseCheckpoint& /*checkpoint*/) {}
 };
 
 struct PolicyReuseResult {
-  int chosen = -1;                   // Index into the candidates; -1 with none.
-  int trials_per_candidate = 0;      // floor(K_s / n).
-  std::vector<double> similarity;    // W_i per candidate.
-  std::vector<TrialOutcome> trials;  // Every trial of both phases, in order.
-  QTable learned;                    // The new policy, from the reuse phase.
+  int chosen = -1;                 // Index into the candidates; -1 with none.
+  int trials_per_candidate = 0;    // floor(K_s / n).
+  std::vector<double> similarity;  // W_i per candidate.
+  // Every trial of both phases, in order; after a resume, only the trials
+  // run since the checkpoint.
+  std::vector<TrialOutcome> trials;
+  QTable learned;  // The new policy, from the reuse phase.
   bool cancelled = false;
 };
 
 // Table 2 over `candidates` (may be empty). The K_s mod n trials that do not
 // divide evenly among the candidates go to the reuse phase, so the run always
 // has K_s + K_r trials.
-absl::StatusOr<PolicyReuseResult> RunPolicyReuse(Environment& env,
-                                                 const std::vector<const QTable*>& candidates,
-                                                 const PolicyReuseConfig& config, Rng& rng,
-                                                 PolicyReuseObserver* observer = nullptr);
+//
+// With `resume_from` (a checkpoint of a run with the same environment,
+// candidates and config), `rng` is set to the checkpoint's state and the run
+// goes on from there; the observer hears only of what follows (trials,
+// scores and the selection after the checkpoint). INVALID_ARGUMENT when the
+// checkpoint does not fit the run.
+absl::StatusOr<PolicyReuseResult> RunPolicyReuse(
+    Environment& env, const std::vector<const QTable*>& candidates, const PolicyReuseConfig& config,
+    Rng& rng, PolicyReuseObserver* observer = nullptr,
+    const PolicyReuseCheckpoint* resume_from = nullptr);
 
 }  // namespace policy_reuse
 

@@ -63,8 +63,8 @@ TrialOutcome RunFixedTrial(Environment& env, const QTable& q, Explorer& explorer
 }
 
 bool Learn(Environment& env, QTable& q, Explorer& explorer, const LearningParams& params,
-           int num_trials, Rng& rng, const TrialCallback& on_trial) {
-  for (int k = 0; k < num_trials; ++k) {
+           int num_trials, Rng& rng, const TrialCallback& on_trial, int first_trial) {
+  for (int k = first_trial; k < num_trials; ++k) {
     explorer.BeginTrial(k);
     const TrialOutcome outcome = RunLearningTrial(env, q, explorer, params, rng);
     if (on_trial && !on_trial(k, outcome)) return false;

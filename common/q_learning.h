@@ -47,10 +47,12 @@ TrialOutcome RunFixedTrial(Environment& env, const QTable& q, Explorer& explorer
 // false stops learning early (the caller is cancelling).
 using TrialCallback = std::function<bool(int trial, const TrialOutcome& outcome)>;
 
-// Runs `num_trials` learning trials, calling explorer.BeginTrial(k) before
-// trial k. Returns false when the callback stopped it.
+// Runs learning trials first_trial .. num_trials - 1, calling
+// explorer.BeginTrial(k) before trial k (a process resumed at first_trial > 0
+// goes on as if trials 0 .. first_trial - 1 had just run). Returns false
+// when the callback stopped it.
 bool Learn(Environment& env, QTable& q, Explorer& explorer, const LearningParams& params,
-           int num_trials, Rng& rng, const TrialCallback& on_trial);
+           int num_trials, Rng& rng, const TrialCallback& on_trial, int first_trial = 0);
 
 }  // namespace policy_reuse
 

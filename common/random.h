@@ -11,6 +11,9 @@
 
 #include <cstdint>
 #include <random>
+#include <string>
+
+#include "absl/status/status.h"
 
 namespace policy_reuse {
 
@@ -24,6 +27,12 @@ inline Rng MakeRng(uint64_t seed, uint64_t stream) {
                     0x9e3779b9u};
   return Rng(seq);
 }
+
+// The full state of `rng` as text (the standard's operator<< form), and
+// back: a generator restored with LoadRngState continues the exact sequence
+// of the one saved. INVALID_ARGUMENT on text that is not such a state.
+std::string SaveRngState(const Rng& rng);
+absl::Status LoadRngState(const std::string& state, Rng& rng);
 
 // Uniform double in [0, 1) with 53 random bits.
 inline double UniformUnit(Rng& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }

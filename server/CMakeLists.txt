@@ -1,6 +1,25 @@
 # The service: adapts the learning core to gRPC and SQLite.
+
+# The private checkpoint record (not part of the API).
+set(PR_CHECKPOINT_PROTO ${CMAKE_CURRENT_SOURCE_DIR}/job_checkpoint.proto)
+set(PR_CHECKPOINT_GEN ${CMAKE_CURRENT_BINARY_DIR}/gen)
+add_custom_command(
+  OUTPUT ${PR_CHECKPOINT_GEN}/server/job_checkpoint.pb.cc ${PR_CHECKPOINT_GEN}/server/job_checkpoint.pb.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${PR_CHECKPOINT_GEN}
+  COMMAND protobuf::protoc
+  ARGS --proto_path=${PROJECT_SOURCE_DIR} --proto_path=${PROJECT_SOURCE_DIR}/proto
+       --cpp_out=${PR_CHECKPOINT_GEN} ${PR_CHECKPOINT_PROTO}
+  DEPENDS ${PR_CHECKPOINT_PROTO}
+  COMMENT "Generating C++ from job_checkpoint.proto")
+add_library(pr_checkpoint_proto ${PR_CHECKPOINT_GEN}/server/job_checkpoint.pb.cc)
+target_include_directories(pr_checkpoint_proto PUBLIC ${PR_CHECKPOINT_GEN})
+target_link_libraries(pr_checkpoint_proto PUBLIC pr_proto)
+set_target_properties(pr_checkpoint_proto PROPERTIES CXX_CLANG_TIDY "")
+target_compile_options(pr_checkpoint_proto PRIVATE -w)
+
 add_library(pr_server
   events.cc
+  job_lifecycle.cc
   job_runner.cc
   job_stream.cc
   log.cc
@@ -15,7 +34,7 @@ target_include_directories(pr_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pr_server
   PUBLIC pr_core pr_proto PkgConfig::SQLITE3 absl::synchronization absl::time absl::status
          absl::statusor absl::strings absl::random_random absl::str_format
-  PRIVATE nlohmann_json::nlohmann_json
+  PRIVATE nlohmann_json::nlohmann_json pr_checkpoint_proto
 )
 
 add_executable(prserver main.cc)

@@ -23,9 +23,4 @@ policyreuse::v1::JobEvent StateEvent(policyreuse::v1::JobState state, absl::stri
   return e;
 }
 
-bool IsTerminal(policyreuse::v1::JobState state) {
-  return state == policyreuse::v1::SUCCEEDED || state == policyreuse::v1::FAILED ||
-         state == policyreuse::v1::CANCELLED;
-}
-
 }  // namespace policy_reuse::server

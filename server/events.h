@@ -6,6 +6,7 @@
 #include "absl/strings/string_view.h"
 #include "google/protobuf/timestamp.pb.h"
 #include "policyreuse/v1/policy_reuse.pb.h"
+#include "server/job_lifecycle.h"
 
 namespace policy_reuse::server {
 
@@ -15,8 +16,6 @@ google::protobuf::Timestamp Now();
 
 // A state-change event, stamped now; the caller numbers it.
 policyreuse::v1::JobEvent StateEvent(policyreuse::v1::JobState state, absl::string_view reason);
-
-bool IsTerminal(policyreuse::v1::JobState state);
 
 }  // namespace policy_reuse::server
 

@@ -1,6 +1,7 @@
 #include "server/job_runner.h"
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -12,6 +13,7 @@
 #include "common/policy_codec.h"
 #include "common/policy_reuse.h"
 #include "server/events.h"
+#include "server/job_checkpoint.pb.h"
 #include "server/log.h"
 #include "server/names.h"
 #include "server/validation.h"
@@ -19,57 +21,112 @@
 namespace policy_reuse::server {
 namespace {
 
-// Numbers a job's events, stores them in batches and publishes each batch
-// once committed. Events whose sequence is already in the store (a resumed
-// job regenerating its past) are dropped.
+namespace internal = ::policyreuse::internal;
+
+// The sequence of the first event a run generates itself: 1 is the QUEUED
+// event of the submission, 2 the RUNNING event of the first claim.
+constexpr int64_t kFirstRunEvent = 3;
+
+// Numbers a job's events, stores them in batches under the run's lease and
+// publishes each batch once committed.
 class EventSink {
  public:
-  EventSink(Store& store, JobStream& stream, pb::Job& job, int64_t stored)
-      : store_(store), stream_(stream), job_(job), stored_(stored) {}
+  EventSink(Store& store, JobStream& stream, pb::Job& job, JobLease lease, int64_t next,
+            int64_t stored, const RunnerOptions& options)
+      : store_(store),
+        stream_(stream),
+        job_(job),
+        lease_(std::move(lease)),
+        stored_(stored),
+        next_(next),
+        options_(options) {}
 
+  // Numbers an event of the deterministic run. One whose number is already
+  // stored (a resumed job regenerating what it had written) is dropped.
   void Emit(pb::JobEvent event) {
     const int64_t sequence = next_++;
     if (sequence <= stored_) return;
-    event.set_job(job_.name());
-    event.set_sequence(sequence);
-    *event.mutable_time() = Now();
+    Stamp(event, sequence);
     pending_.push_back(std::move(event));
   }
 
+  // Numbers an event of the job's end: after every stored and pending one,
+  // so the terminal event is always the last, even in a run cancelled before
+  // it caught up with its stored events.
+  void EmitFinal(pb::JobEvent event) {
+    Stamp(event, LastNumber() + 1 + static_cast<int64_t>(final_.size()));
+    final_.push_back(std::move(event));
+  }
+  void DropFinal() { final_.clear(); }
+
+  // False while the run is regenerating events that are already stored.
+  bool caught_up() const { return next_ > stored_; }
+  int64_t last_emitted() const { return next_ - 1; }
+
   // Stores pending events when enough have gathered or enough time passed.
-  absl::Status MaybeFlush() {
-    if (pending_.size() < 256 && absl::Now() - last_flush_ < absl::Milliseconds(50)) {
+  // Sets *cancel_requested when a cancel was recorded in the store.
+  absl::Status MaybeFlush(bool* cancel_requested) {
+    if (static_cast<int>(pending_.size()) < options_.event_batch &&
+        absl::Now() - last_flush_ < options_.flush_interval) {
       return absl::OkStatus();
     }
-    return Flush();
+    return Flush(cancel_requested);
   }
 
-  // Stores the job row, the pending events and `policy`, if any, in one
-  // transaction, then publishes the events.
-  absl::Status Flush(const pb::Policy* policy = nullptr, const std::string* q_binary = nullptr) {
-    job_.set_last_sequence(std::max(stored_, next_ - 1));
-    absl::Status s = store_.UpdateJob(job_, pending_, policy, q_binary);
-    if (!s.ok()) return s;
-    stream_.Publish(pending_);
-    stored_ = std::max(stored_, next_ - 1);
-    pending_.clear();
+  // Stores the job row and the pending events (with `checkpoint`, covering
+  // them all, when given) in one transaction, then publishes the events.
+  // While catching up there is nothing new to store.
+  absl::Status Flush(bool* cancel_requested, const std::string* checkpoint = nullptr) {
     last_flush_ = absl::Now();
+    if (pending_.empty() && checkpoint == nullptr) return absl::OkStatus();
+    job_.set_last_sequence(LastNumber());
+    auto cancel = store_.RecordProgress(job_, lease_, pending_, checkpoint, LastNumber());
+    if (!cancel.ok()) return cancel.status();
+    *cancel_requested = *cancel;
+    Publish(pending_);
     return absl::OkStatus();
   }
 
-  // Forgets events that failed to commit.
-  void DropPending() {
-    next_ -= static_cast<int64_t>(pending_.size());
-    pending_.clear();
+  // Stores the job's end: the pending and final events with the job row in
+  // its terminal state and, when given, the learned policy. Nothing is
+  // published or kept when it fails.
+  absl::Status Finish(const pb::Policy* policy, const std::string* q_binary) {
+    std::vector<pb::JobEvent> events = pending_;
+    events.insert(events.end(), final_.begin(), final_.end());
+    job_.set_last_sequence(events.empty() ? stored_ : events.back().sequence());
+    absl::Status s = store_.FinishJob(job_, lease_, events, policy, q_binary);
+    if (s.ok()) {
+      Publish(events);
+      final_.clear();
+    }
+    return s;
   }
 
  private:
+  int64_t LastNumber() const { return pending_.empty() ? stored_ : pending_.back().sequence(); }
+
+  void Stamp(pb::JobEvent& event, int64_t sequence) const {
+    event.set_job(job_.name());
+    event.set_sequence(sequence);
+    *event.mutable_time() = Now();
+  }
+
+  void Publish(const std::vector<pb::JobEvent>& events) {
+    if (events.empty()) return;
+    stream_.Publish(events);
+    stored_ = events.back().sequence();
+    pending_.clear();
+  }
+
   Store& store_;
   JobStream& stream_;
   pb::Job& job_;
-  int64_t stored_;
-  int64_t next_ = 2;  // Sequence 1 is the QUEUED event written at submission.
+  const JobLease lease_;
+  int64_t stored_;  // Last sequence in the store.
+  int64_t next_;    // Of the next deterministic event.
+  const RunnerOptions& options_;
   std::vector<pb::JobEvent> pending_;
+  std::vector<pb::JobEvent> final_;
   absl::Time last_flush_ = absl::Now();
 };
 
@@ -85,10 +142,42 @@ pb::Phase ToProto(ReusePhase phase) {
   return pb::PHASE_UNSPECIFIED;
 }
 
+// What a run resumes from: the core's checkpoint and the job's own figures.
+struct Resume {
+  PolicyReuseCheckpoint core;
+  internal::JobCheckpoint stored;
+};
+
+std::optional<Resume> DecodeCheckpoint(const pb::Job& job, const std::string& bytes) {
+  Resume r;
+  if (!r.stored.ParseFromString(bytes)) {
+    LogWarning(absl::StrCat(job.name(), ": its checkpoint does not parse; starting over"));
+    return std::nullopt;
+  }
+  auto q = DecodeQTableBinary(r.stored.q_table());
+  if (!q.ok()) {
+    LogWarning(absl::StrCat(job.name(), ": its checkpoint's table is damaged (",
+                            q.status().message(), "); starting over"));
+    return std::nullopt;
+  }
+  r.core.trials_done = r.stored.trials_done();
+  r.core.similarity.assign(r.stored.similarity().begin(), r.stored.similarity().end());
+  r.core.segment_gain = r.stored.segment_gain();
+  r.core.learning = *std::move(q);
+  r.core.rng_state = r.stored.rng_state();
+  return r;
+}
+
 class JobObserver final : public PolicyReuseObserver {
  public:
-  JobObserver(EventSink& sink, pb::Job& job, const JobControl& control)
-      : sink_(sink), job_(job), control_(control) {}
+  JobObserver(EventSink& sink, pb::Job& job, const JobControl& control,
+              const RunnerOptions& options, double gain_sum, int trials_done)
+      : sink_(sink),
+        job_(job),
+        control_(control),
+        options_(options),
+        gain_sum_(gain_sum),
+        last_checkpoint_trials_(trials_done) {}
 
   bool OnTrial(ReusePhase phase, int candidate, int trial, int phase_trial,
                const TrialOutcome& outcome) override {
@@ -105,21 +194,31 @@ class JobObserver final : public PolicyReuseObserver {
     t->set_reached_goal(outcome.reached_goal);
     t->set_total_trials(job_.spec().total_trials().value());
     pb::JobProgress* p = job_.mutable_progress();
-    p->set_trials_done(trial + 1);
-    p->set_phase(t->phase());
-    p->set_average_gain(t->average_gain());
-    sink_.Emit(std::move(e));
-    if (absl::Status s = sink_.MaybeFlush(); !s.ok()) {
-      error_ = s;
-      return false;
+    // Progress never moves backwards, also while a resumed run catches up.
+    if (trial + 1 > p->trials_done()) {
+      p->set_trials_done(trial + 1);
+      p->set_phase(t->phase());
+      p->set_average_gain(t->average_gain());
     }
-    return !control_.cancel.load() && !control_.stop->load();
+    sink_.Emit(std::move(e));
+    if (!Check(sink_.MaybeFlush(&cancel_requested_))) return false;
+    if (cancelled()) return false;
+    if (control_.stop->load()) {
+      // Stopping: leave at once while catching up (nothing new to keep);
+      // otherwise take a checkpoint at the next chance, then leave.
+      stopping_ = true;
+      return sink_.caught_up() && !checkpointed_at_stop_;
+    }
+    return true;
   }
 
   void OnCandidateScored(int candidate, double similarity) override {
     pb::JobEvent e;
-    FillScore(candidate, similarity, e.mutable_candidate_scored());
-    *job_.mutable_result()->add_scores() = e.candidate_scored();
+    pb::CandidateScore* score = e.mutable_candidate_scored();
+    score->set_policy(job_.spec().candidate_policies(candidate));
+    score->set_similarity(similarity);
+    score->set_trials(job_.result().trials_per_candidate());
+    *job_.mutable_result()->add_scores() = *score;
     sink_.Emit(std::move(e));
   }
 
@@ -131,22 +230,50 @@ class JobObserver final : public PolicyReuseObserver {
     sink_.Emit(std::move(e));
   }
 
-  void set_trials_per_candidate(int n) { trials_per_candidate_ = n; }
-  double average_gain(int trials) const { return trials > 0 ? gain_sum_ / trials : 0; }
+  bool WantsCheckpoint(int trials_done) override {
+    if (!sink_.caught_up() || !error_.ok()) return false;
+    return stopping_ || trials_done - last_checkpoint_trials_ >= options_.checkpoint_trials ||
+           absl::Now() - last_checkpoint_time_ >= options_.checkpoint_interval;
+  }
+
+  void OnCheckpoint(const PolicyReuseCheckpoint& checkpoint) override {
+    internal::JobCheckpoint c;
+    c.set_sequence(sink_.last_emitted());
+    c.set_trials_done(checkpoint.trials_done);
+    c.mutable_similarity()->Assign(checkpoint.similarity.begin(), checkpoint.similarity.end());
+    c.set_segment_gain(checkpoint.segment_gain);
+    c.set_q_table(EncodeQTableBinary(checkpoint.learning));
+    c.set_rng_state(checkpoint.rng_state);
+    c.set_total_gain(gain_sum_);
+    *c.mutable_result() = job_.result();
+    *c.mutable_progress() = job_.progress();
+    const std::string bytes = c.SerializeAsString();
+    Check(sink_.Flush(&cancel_requested_, &bytes));
+    last_checkpoint_trials_ = checkpoint.trials_done;
+    last_checkpoint_time_ = absl::Now();
+    if (stopping_) checkpointed_at_stop_ = true;
+  }
+
+  bool cancelled() const { return control_.cancel.load() || cancel_requested_; }
+  double gain_sum() const { return gain_sum_; }
   const absl::Status& error() const { return error_; }
 
  private:
-  void FillScore(int candidate, double similarity, pb::CandidateScore* score) const {
-    score->set_policy(job_.spec().candidate_policies(candidate));
-    score->set_similarity(similarity);
-    score->set_trials(trials_per_candidate_);
+  bool Check(const absl::Status& s) {
+    if (!s.ok() && error_.ok()) error_ = s;
+    return s.ok();
   }
 
   EventSink& sink_;
   pb::Job& job_;
   const JobControl& control_;
-  double gain_sum_ = 0;
-  int trials_per_candidate_ = 0;
+  const RunnerOptions& options_;
+  double gain_sum_;
+  int last_checkpoint_trials_;
+  absl::Time last_checkpoint_time_ = absl::Now();
+  bool cancel_requested_ = false;
+  bool stopping_ = false;
+  bool checkpointed_at_stop_ = false;
   absl::Status error_;
 };
 
@@ -184,120 +311,153 @@ absl::StatusOr<JobInputs> LoadInputs(Store& store, const pb::JobSpec& spec) {
   return inputs;
 }
 
+PolicyReuseConfig ConfigOf(const pb::JobSpec& spec) {
+  PolicyReuseConfig config;
+  config.learning = {spec.alpha().value(), spec.gamma().value(), spec.horizon().value()};
+  config.psi = spec.psi().value();
+  config.upsilon = spec.upsilon().value();
+  config.selection_trials = spec.selection_trials().value();
+  config.reuse_trials = spec.reuse_trials().value();
+  return config;
+}
+
+// The library entry for the table a job learned.
+pb::Policy LearnedPolicy(const pb::Job& job, const GreedyTest& test, const QTable& learned,
+                         const std::string& q_binary) {
+  const pb::JobSpec& spec = job.spec();
+  pb::Policy policy;
+  policy.set_name(PolicyName(spec.policy_id()));
+  policy.set_domain(spec.domain());
+  *policy.mutable_task() = spec.task();
+  policy.set_display_name(spec.policy_display_name());
+  *policy.mutable_labels() = spec.policy_labels();
+  pb::Provenance* p = policy.mutable_provenance();
+  p->set_job(job.name());
+  p->set_seed(spec.seed().value());
+  pb::LearningParameters* lp = p->mutable_parameters();
+  lp->set_alpha(spec.alpha().value());
+  lp->set_gamma(spec.gamma().value());
+  lp->set_horizon(spec.horizon().value());
+  lp->set_psi(spec.psi().value());
+  lp->set_upsilon(spec.upsilon().value());
+  policy.set_measured_gain(test.mean_gain);
+  policy.set_num_states(learned.num_states());
+  policy.set_checksum(QTableChecksum(q_binary));
+  *policy.mutable_create_time() = Now();
+  return policy;
+}
+
 }  // namespace
 
-void RunJob(Store& store, StreamRegistry& streams, int64_t job_id, JobControl& control) {
-  auto loaded = store.GetJob(job_id);
-  auto durable = store.LastSequence(job_id);
-  if (!loaded.ok() || !durable.ok()) {
-    LogError(absl::StrCat("jobs/", job_id, ": cannot load: ",
-                          (loaded.ok() ? durable.status() : loaded.status()).ToString()));
-    return;
-  }
-  pb::Job job = *std::move(loaded);
+void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, JobControl& control,
+            const RunnerOptions& options) {
+  pb::Job job = std::move(claimed.job);
+  auto id = ParseJobName("name", job.name());
+  if (!id.ok()) return;
   const pb::JobSpec& spec = job.spec();
-  std::shared_ptr<JobStream> stream = streams.Create(job_id, *durable);
-  EventSink sink(store, *stream, job, *durable);
-  const auto finish = [&](pb::JobState state, absl::string_view reason, const pb::Policy* policy,
-                          const std::string* q_binary) {
-    // Trial events first, so a failure to add the policy loses none of them.
-    absl::Status s = sink.Flush();
-    job.set_state(state);
-    *job.mutable_end_time() = Now();
-    sink.Emit(StateEvent(state, reason));
-    if (s.ok()) s = sink.Flush(policy, q_binary);
-    if (!s.ok() && policy != nullptr) {
-      // The policy could not join the library (say its id was taken
-      // meanwhile): the job fails and says why.
-      sink.DropPending();
-      job.set_state(pb::FAILED);
-      job.clear_result();
-      job.set_error(absl::StrCat("storing the learned policy: ", s.message()));
-      sink.Emit(StateEvent(pb::FAILED, job.error()));
-      s = sink.Flush();
-    }
-    if (!s.ok())
-      LogError(absl::StrCat(job.name(), ": cannot store the end of the job: ", s.ToString()));
-  };
+  std::optional<Resume> resume;
+  if (claimed.checkpoint) resume = DecodeCheckpoint(job, *claimed.checkpoint);
 
-  job.set_state(pb::RUNNING);
-  if (!job.has_start_time()) *job.mutable_start_time() = Now();
-  sink.Emit(StateEvent(pb::RUNNING, ""));
+  std::shared_ptr<JobStream> stream = streams.Create(*id, claimed.last_sequence);
+  EventSink sink(store, *stream, job, claimed.lease,
+                 resume ? resume->stored.sequence() + 1 : kFirstRunEvent, claimed.last_sequence,
+                 options);
+
+  // Ends the job; falls back to CANCELLED when a cancel was requested
+  // meanwhile, and to FAILED when the policy cannot be stored.
+  const auto end = [&](pb::JobState state, std::string reason, const pb::Policy* policy,
+                       const std::string* q_binary) {
+    for (;;) {
+      job.set_state(state);
+      *job.mutable_end_time() = Now();
+      if (state == pb::FAILED) job.set_error(reason);
+      if (state != pb::SUCCEEDED) job.clear_result();  // SUCCEEDED only, as the API says.
+      if (state == pb::SUCCEEDED) {
+        pb::JobEvent completed;
+        *completed.mutable_completed() = job.result();
+        sink.EmitFinal(std::move(completed));
+      }
+      sink.EmitFinal(StateEvent(state, reason));
+      const absl::Status s = sink.Finish(policy, q_binary);
+      if (s.ok()) return;
+      sink.DropFinal();
+      policy = nullptr;
+      q_binary = nullptr;
+      if (absl::IsAborted(s)) {
+        LogWarning(absl::StrCat(job.name(), ": stale run stops: ", s.message()));
+        return;
+      }
+      if (absl::IsCancelled(s) && state == pb::SUCCEEDED) {
+        state = pb::CANCELLED;
+        reason = "cancelled by request";
+      } else if (state == pb::SUCCEEDED) {
+        state = pb::FAILED;
+        reason = absl::StrCat("storing the learned policy: ", s.message());
+      } else {
+        LogError(absl::StrCat(job.name(), ": cannot store the end of the job: ", s.ToString()));
+        return;
+      }
+    }
+  };
 
   auto inputs = LoadInputs(store, spec);
   if (!inputs.ok()) {
-    job.set_error(std::string(inputs.status().message()));
-    finish(pb::FAILED, inputs.status().message(), nullptr, nullptr);
+    end(pb::FAILED, std::string(inputs.status().message()), nullptr, nullptr);
   } else {
-    PolicyReuseConfig config;
-    config.learning = {spec.alpha().value(), spec.gamma().value(), spec.horizon().value()};
-    config.psi = spec.psi().value();
-    config.upsilon = spec.upsilon().value();
-    config.selection_trials = spec.selection_trials().value();
-    config.reuse_trials = spec.reuse_trials().value();
+    const PolicyReuseConfig config = ConfigOf(spec);
     std::vector<const QTable*> candidates;
     for (const QTable& q : inputs->candidates) candidates.push_back(&q);
-    JobObserver observer(sink, job, control);
-    if (!candidates.empty()) {
-      observer.set_trials_per_candidate(config.selection_trials /
-                                        static_cast<int>(candidates.size()));
+    const int n = static_cast<int>(candidates.size());
+    if (resume) {
+      *job.mutable_result() = resume->stored.result();
+    } else {
+      job.clear_result();
     }
-    job.clear_result();
+    job.mutable_result()->set_trials_per_candidate(n > 0 ? config.selection_trials / n : 0);
+    job.mutable_result()->set_reuse_phase_trials(
+        config.reuse_trials + (n > 0 ? config.selection_trials % n : config.selection_trials));
+    JobObserver observer(sink, job, control, options, resume ? resume->stored.total_gain() : 0.0,
+                         resume ? resume->core.trials_done : 0);
     Rng rng = MakeRng(spec.seed().value(), 0);
-    auto result = RunPolicyReuse(*inputs->env, candidates, config, rng, &observer);
+    auto result = RunPolicyReuse(*inputs->env, candidates, config, rng, &observer,
+                                 resume ? &resume->core : nullptr);
     if (!result.ok() || !observer.error().ok()) {
       const absl::Status& s = result.ok() ? observer.error() : result.status();
-      job.set_error(std::string(s.message()));
-      finish(pb::FAILED, s.message(), nullptr, nullptr);
-    } else if (result->cancelled && control.cancel.load()) {
-      finish(pb::CANCELLED, "cancelled by request", nullptr, nullptr);
+      if (absl::IsAborted(s)) {
+        LogWarning(absl::StrCat(job.name(), ": stale run stops: ", s.message()));
+      } else {
+        end(pb::FAILED, std::string(s.message()), nullptr, nullptr);
+      }
+    } else if (observer.cancelled()) {
+      // Also a cancel that came after the last trial: a job whose cancel
+      // was accepted never ends SUCCEEDED.
+      end(pb::CANCELLED, "cancelled by request", nullptr, nullptr);
     } else if (result->cancelled) {
       // Shutting down: store what we have and leave the job RUNNING, so the
-      // next start resumes it.
-      if (absl::Status s = sink.Flush(); !s.ok())
+      // next start resumes it (from the checkpoint taken on the way out).
+      bool cancel_requested = false;
+      if (absl::Status s = sink.Flush(&cancel_requested); !s.ok())
         LogError(absl::StrCat(job.name(), ": ", s.ToString()));
     } else {
       Rng test_rng = MakeRng(spec.seed().value(), 1);
       const GreedyTest test =
           TestGreedy(*inputs->env, result->learned, config.learning, kPolicyTestTrials, test_rng);
       pb::JobResult* r = job.mutable_result();
-      r->set_average_gain(observer.average_gain(static_cast<int>(result->trials.size())));
+      r->set_average_gain(observer.gain_sum() / spec.total_trials().value());
       r->set_test_gain(test.mean_gain);
       r->set_test_steps(test.mean_steps);
-      pb::Policy policy;
-      std::string q_binary;
-      if (!spec.skip_library()) {
-        q_binary = EncodeQTableBinary(result->learned);
-        policy.set_name(
-            PolicyName(spec.policy_id().empty() ? absl::StrCat("job-", job_id) : spec.policy_id()));
-        policy.set_domain(spec.domain());
-        *policy.mutable_task() = spec.task();
-        policy.set_display_name(spec.policy_display_name());
-        *policy.mutable_labels() = spec.policy_labels();
-        pb::Provenance* p = policy.mutable_provenance();
-        p->set_job(job.name());
-        p->set_seed(spec.seed().value());
-        pb::LearningParameters* lp = p->mutable_parameters();
-        lp->set_alpha(spec.alpha().value());
-        lp->set_gamma(spec.gamma().value());
-        lp->set_horizon(spec.horizon().value());
-        lp->set_psi(spec.psi().value());
-        lp->set_upsilon(spec.upsilon().value());
-        policy.set_measured_gain(test.mean_gain);
-        policy.set_num_states(result->learned.num_states());
-        policy.set_checksum(Crc32(q_binary));
-        *policy.mutable_create_time() = Now();
+      if (spec.skip_library()) {
+        end(pb::SUCCEEDED, "", nullptr, nullptr);
+      } else {
+        const std::string q_binary = EncodeQTableBinary(result->learned);
+        const pb::Policy policy = LearnedPolicy(job, test, result->learned, q_binary);
         r->set_learned_policy(policy.name());
+        end(pb::SUCCEEDED, "", &policy, &q_binary);
       }
-      pb::JobEvent completed;
-      *completed.mutable_completed() = *r;
-      sink.Emit(std::move(completed));
-      finish(pb::SUCCEEDED, "", spec.skip_library() ? nullptr : &policy,
-             spec.skip_library() ? nullptr : &q_binary);
     }
   }
   stream->Finish();
-  streams.Remove(job_id);
+  streams.Remove(*id);
 }
 
 }  // namespace policy_reuse::server

@@ -1,16 +1,26 @@
-// Runs one job of the Policy Reuse algorithm from its stored spec to an end,
-// publishing its events live and storing them in batches.
+// Runs one claimed job of the Policy Reuse algorithm to an end, publishing
+// its events live and storing them in batches.
 //
 // A job's events are a deterministic function of its spec (the seed
-// included): a job resumed after a restart re-runs from the start and skips
-// the events already stored, so watchers see one gapless sequence and the
-// learned policy is the one an uninterrupted run would have learned.
+// included). Now and then (every `checkpoint_trials` trials or
+// `checkpoint_interval`, whichever comes first) the runner stores a
+// checkpoint — the Q table being learned, the random generator's state, the
+// scores so far — in the same transaction as the events up to there. A job
+// resumed after a restart goes on from its latest checkpoint, regenerating
+// (and dropping) the few events stored after it, so watchers see one
+// gapless sequence and the learned policy is bit for bit the one an
+// uninterrupted run learns. A graceful stop checkpoints before it leaves.
+//
+// The job's end is one transaction (job_lifecycle.h, finish): the terminal
+// state change is always the job's last event, numbered after everything
+// stored; `completed` is stored only together with the learned policy.
 #ifndef POLICY_REUSE_SERVER_JOB_RUNNER_H_
 #define POLICY_REUSE_SERVER_JOB_RUNNER_H_
 
 #include <atomic>
 #include <cstdint>
 
+#include "absl/time/time.h"
 #include "server/job_stream.h"
 #include "server/store.h"
 
@@ -21,11 +31,22 @@ struct JobControl {
   const std::atomic<bool>* stop = nullptr;  // Server shutdown: leave RUNNING, resume later.
 };
 
+struct RunnerOptions {
+  // A checkpoint at most this many trials, or this long, after the last.
+  int checkpoint_trials = 20000;
+  absl::Duration checkpoint_interval = absl::Seconds(10);
+  // Events are committed in batches of this many, or this often.
+  int event_batch = 256;
+  absl::Duration flush_interval = absl::Milliseconds(50);
+};
+
 // Greedy trials run on a finished policy to measure its gain.
 inline constexpr int kPolicyTestTrials = 1000;
 
-// Runs job `job_id` (state QUEUED or RUNNING in the store).
-void RunJob(Store& store, StreamRegistry& streams, int64_t job_id, JobControl& control);
+// Runs `claimed` (just claimed from the store) until it ends, the server
+// stops, or its lease is lost (a stale run writes nothing and stops).
+void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, JobControl& control,
+            const RunnerOptions& options);
 
 }  // namespace policy_reuse::server
 

@@ -42,6 +42,11 @@ ABSL_FLAG(std::string, tls_cert, "", "PEM certificate chain; with --tls_key, ser
 ABSL_FLAG(std::string, tls_key, "", "PEM private key for --tls_cert.");
 ABSL_FLAG(int, max_message_bytes, 16 << 20, "Largest request or response message.");
 ABSL_FLAG(int, shutdown_grace_seconds, 5, "How long open calls get to finish on shutdown.");
+ABSL_FLAG(int, checkpoint_trials, policy_reuse::server::RunnerOptions{}.checkpoint_trials,
+          "A running job stores a checkpoint at most this many trials after the last one.");
+ABSL_FLAG(absl::Duration, checkpoint_interval,
+          policy_reuse::server::RunnerOptions{}.checkpoint_interval,
+          "... or at most this long after it (e.g. 10s).");
 
 namespace {
 
@@ -91,7 +96,17 @@ int main(int argc, char** argv) {
   if (!store.ok()) return Fail(std::string(store.status().message()));
 
   StreamRegistry streams;
-  Scheduler scheduler(**store, streams, {workers, absl::GetFlag(FLAGS_queue_limit)});
+  SchedulerOptions scheduling;
+  scheduling.workers = workers;
+  scheduling.queue_limit = absl::GetFlag(FLAGS_queue_limit);
+  scheduling.runner.checkpoint_trials = absl::GetFlag(FLAGS_checkpoint_trials);
+  scheduling.runner.checkpoint_interval = absl::GetFlag(FLAGS_checkpoint_interval);
+  if (scheduling.runner.checkpoint_trials < 1)
+    return Fail("--checkpoint_trials must be at least 1");
+  Scheduler scheduler(**store, streams, scheduling);
+  // Interrupted jobs are re-queued and the queue loaded before any RPC is
+  // served, so no submission can race the recovery.
+  if (auto s = scheduler.Start(); !s.ok()) return Fail(std::string(s.message()));
   PolicyReuseService service(**store, scheduler, streams, {token});
 
   grpc::EnableDefaultHealthCheckService(true);
@@ -117,7 +132,6 @@ int main(int argc, char** argv) {
   if (server == nullptr || port == 0) {
     return Fail(absl::StrCat("cannot listen on ", absl::GetFlag(FLAGS_listen)));
   }
-  if (auto s = scheduler.Start(); !s.ok()) return Fail(std::string(s.message()));
   server->GetHealthCheckService()->SetServingStatus(true);
 
   const std::string host =

@@ -1,25 +1,39 @@
 #include "server/scheduler.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <utility>
 
+#include "absl/random/random.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "server/events.h"
 #include "server/log.h"
 #include "server/names.h"
 
 namespace policy_reuse::server {
+namespace {
+
+// "host:pid:random": unique per process, readable in a job row.
+std::string MakeOwnerId() {
+  char host[256] = {};
+  if (gethostname(host, sizeof(host) - 1) != 0) host[0] = '\0';
+  absl::BitGen gen;
+  return absl::StrFormat("%s:%d:%08x", host, getpid(), absl::Uniform<uint32_t>(gen));
+}
+
+}  // namespace
+
+Scheduler::Scheduler(Store& store, StreamRegistry& streams, SchedulerOptions options)
+    : store_(store), streams_(streams), options_(std::move(options)), owner_(MakeOwnerId()) {}
+
 absl::Status Scheduler::Start() {
-  auto interrupted = store_.JobIdsInState(pb::RUNNING);
+  auto interrupted = store_.InterruptRunningJobs();
   if (!interrupted.ok()) return interrupted.status();
   for (const int64_t id : *interrupted) {
-    auto job = store_.GetJob(id);
-    if (!job.ok()) return job.status();
-    job->set_state(pb::QUEUED);
-    job->set_restarts(job->restarts() + 1);
-    if (auto s = store_.UpdateJob(*job, {}); !s.ok()) return s;
-    LogInfo(absl::StrCat(job->name(), " was interrupted; re-queued to resume (restart ",
-                         job->restarts(), ")"));
+    LogInfo(absl::StrCat(JobName(id), " was interrupted; re-queued to resume"));
   }
   auto queued = store_.JobIdsInState(pb::QUEUED);
   if (!queued.ok()) return queued.status();
@@ -33,7 +47,9 @@ absl::Status Scheduler::Start() {
   return absl::OkStatus();
 }
 
-absl::StatusOr<pb::Job> Scheduler::Submit(const pb::JobSpec& spec, const std::string& request_id) {
+absl::StatusOr<pb::Job> Scheduler::Submit(const pb::JobSpec& spec, const std::string& request_id,
+                                          const std::string& request_fingerprint,
+                                          const std::vector<std::string>& warnings) {
   {
     // Reserve a place, so concurrent submissions insert into the store in
     // parallel rather than one at a time under the lock.
@@ -47,55 +63,55 @@ absl::StatusOr<pb::Job> Scheduler::Submit(const pb::JobSpec& spec, const std::st
     }
     ++reserved_;
   }
-  pb::Job job;
-  job.set_state(pb::QUEUED);
-  *job.mutable_spec() = spec;
-  job.mutable_progress()->set_trials_total(spec.total_trials().value());
-  *job.mutable_create_time() = Now();
-  pb::JobEvent first = StateEvent(pb::QUEUED, "submitted");
-  first.set_sequence(1);
+  Store::NewJob new_job;
+  new_job.job.set_state(pb::QUEUED);
+  *new_job.job.mutable_spec() = spec;
+  new_job.job.mutable_progress()->set_trials_total(spec.total_trials().value());
+  *new_job.job.mutable_create_time() = Now();
+  for (const std::string& w : warnings) new_job.job.add_warnings(w);
+  new_job.first_event = StateEvent(
+      pb::QUEUED,
+      warnings.empty() ? "submitted" : absl::StrCat("submitted; ", absl::StrJoin(warnings, "; ")));
+  new_job.first_event.set_sequence(1);
+  new_job.request_id = request_id;
+  new_job.request_fingerprint = request_fingerprint;
   bool existed = false;
-  auto id = store_.InsertJob(job, first, request_id, &existed);
-  {
-    absl::MutexLock lock(&mu_);
-    --reserved_;
-    if (id.ok() && !existed) queue_.push_back(*id);
+  auto job = store_.InsertJob(std::move(new_job), &existed);
+  absl::MutexLock lock(&mu_);
+  --reserved_;
+  if (!job.ok()) return job.status();
+  if (!existed) {
+    auto id = ParseJobName("name", job->name());
+    if (id.ok()) queue_.push_back(*id);
   }
-  if (!id.ok()) return id.status();
-  if (existed) return store_.GetJob(*id);
-  // The job as stored, QUEUED: a worker may already have picked it up.
-  job.set_name(JobName(*id));
-  job.set_last_sequence(1);
+  // The job as stored when it was accepted: a worker may already run it.
   return job;
 }
 
 absl::StatusOr<pb::Job> Scheduler::Cancel(int64_t job_id) {
-  {
+  // A queued job ends at once. The claim and this cancel are both
+  // conditional on QUEUED, so exactly one of them wins a race.
+  auto cancelled = store_.CancelQueuedJob(job_id);
+  if (cancelled.ok()) {
     absl::MutexLock lock(&mu_);
+    queue_.erase(std::remove(queue_.begin(), queue_.end(), job_id), queue_.end());
+    return cancelled;
+  }
+  if (!absl::IsFailedPrecondition(cancelled.status())) return cancelled.status();
+  if (absl::Status s = store_.RequestCancel(job_id); !s.ok()) {
     auto job = store_.GetJob(job_id);
     if (!job.ok()) return job.status();
     if (IsTerminal(job->state())) {
       return absl::FailedPreconditionError(
           absl::StrCat(job->name(), " has already ended as ", pb::JobState_Name(job->state())));
     }
-    auto queued = std::find(queue_.begin(), queue_.end(), job_id);
-    if (queued != queue_.end()) {
-      queue_.erase(queued);
-      job->set_state(pb::CANCELLED);
-      *job->mutable_end_time() = Now();
-      pb::JobEvent e = StateEvent(pb::CANCELLED, "cancelled by request while queued");
-      e.set_job(job->name());
-      e.set_sequence(job->last_sequence() + 1);
-      job->set_last_sequence(e.sequence());
-      if (auto s = store_.UpdateJob(*job, {e}); !s.ok()) return s;
-      return *job;
-    }
-    auto running = running_.find(job_id);
-    if (running == running_.end()) {
-      return absl::FailedPreconditionError(absl::StrCat(job->name(), " is not queued or running"));
-    }
+    return s;
+  }
+  // The request is stored, so the job can no longer succeed; tell its
+  // worker at once, and give it a moment to end.
+  absl::MutexLock lock(&mu_);
+  if (auto running = running_.find(job_id); running != running_.end()) {
     running->second->cancel = true;
-    // Cancellation is checked between trials, so the job ends almost at once.
     const auto ended = [this, job_id]()
                            ABSL_SHARED_LOCKS_REQUIRED(mu_) { return running_.count(job_id) == 0; };
     mu_.AwaitWithTimeout(absl::Condition(&ended), absl::Seconds(10));
@@ -120,7 +136,13 @@ void Scheduler::WorkerLoop() {
       control->stop = &stop_;
       running_[id] = control;
     }
-    RunJob(store_, streams_, id, *control);
+    auto claimed = store_.ClaimJob(id, owner_);
+    if (claimed.ok()) {
+      RunJob(store_, streams_, *std::move(claimed), *control, options_.runner);
+    } else if (!absl::IsFailedPrecondition(claimed.status())) {
+      // FAILED_PRECONDITION: cancelled between queue and claim, nothing to do.
+      LogError(absl::StrCat(JobName(id), ": cannot claim: ", claimed.status().ToString()));
+    }
     absl::MutexLock lock(&mu_);
     running_.erase(id);
   }

@@ -1,9 +1,12 @@
 // The job queue and the bounded pool of workers that run it.
 //
 // The queue's truth is the store: a job is QUEUED there from the moment
-// SubmitTask returns. On start-up, jobs left RUNNING by a crash or a shutdown
-// go back to the queue (their restart count goes up) ahead of newer ones, and
-// every worker resumes the oldest queued job first.
+// SubmitTask returns, and every state change goes through the transitions
+// of job_lifecycle.h. Start (to be called before any RPC is served)
+// re-queues jobs left RUNNING by a crash or a shutdown ahead of newer ones;
+// every worker claims the oldest queued job first.
+//
+// Thread safety: all methods may be called from any thread.
 #ifndef POLICY_REUSE_SERVER_SCHEDULER_H_
 #define POLICY_REUSE_SERVER_SCHEDULER_H_
 
@@ -30,28 +33,35 @@ struct SchedulerOptions {
   // Most jobs queued or running at once; SubmitTask beyond it is
   // RESOURCE_EXHAUSTED.
   int queue_limit = 1000;
+  RunnerOptions runner;
 };
 
 class Scheduler {
  public:
-  Scheduler(Store& store, StreamRegistry& streams, SchedulerOptions options)
-      : store_(store), streams_(streams), options_(options) {}
+  Scheduler(Store& store, StreamRegistry& streams, SchedulerOptions options);
   ~Scheduler() { Shutdown(); }
 
   // Re-queues interrupted jobs, loads the queue and starts the workers.
   absl::Status Start();
 
-  // Stores a QUEUED job for a normalized spec and queues it. With a used
-  // request_id, returns that earlier job instead.
-  absl::StatusOr<pb::Job> Submit(const pb::JobSpec& spec, const std::string& request_id);
+  // Stores a QUEUED job for a normalized spec and queues it. A used
+  // request_id returns that earlier job instead (see Store::InsertJob).
+  // `warnings` go on the job and into its first event.
+  absl::StatusOr<pb::Job> Submit(const pb::JobSpec& spec, const std::string& request_id,
+                                 const std::string& request_fingerprint,
+                                 const std::vector<std::string>& warnings = {});
 
   // Cancels a queued job at once, or a running one at its next trial
-  // (waiting briefly for it to end). FAILED_PRECONDITION for a finished job.
+  // (waiting briefly for it to end); an accepted cancel always ends the job
+  // CANCELLED. FAILED_PRECONDITION for a job that has ended.
   absl::StatusOr<pb::Job> Cancel(int64_t job_id);
 
-  // Running jobs stop at their next trial and stay RUNNING in the store, to
-  // be resumed by the next Start. Idempotent.
+  // Running jobs checkpoint, stop at their next trial and stay RUNNING in
+  // the store, to be resumed by the next Start. Idempotent.
   void Shutdown();
+
+  // This process's owner id in job leases.
+  const std::string& owner() const { return owner_; }
 
  private:
   void WorkerLoop();
@@ -59,6 +69,7 @@ class Scheduler {
   Store& store_;
   StreamRegistry& streams_;
   const SchedulerOptions options_;
+  const std::string owner_;
   std::atomic<bool> stop_{false};
 
   absl::Mutex mu_;

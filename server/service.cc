@@ -10,6 +10,8 @@
 #include "common/evaluation.h"
 #include "common/grid_map.h"
 #include "common/policy_codec.h"
+#include "google/protobuf/io/coded_stream.h"
+#include "google/protobuf/io/zero_copy_stream_impl_lite.h"
 #include "server/events.h"
 #include "server/job_runner.h"
 #include "server/names.h"
@@ -31,6 +33,18 @@ const pb::JobEvent& Deref(const pb::JobEvent& e) { return e; }
 const pb::JobEvent& Deref(const JobStream::EventPtr& e) { return *e; }
 
 // Fills greedy_actions and the Q table of the FULL view.
+// Bytes that are equal for equal messages (map order included), to tell a
+// retried request from a different one.
+std::string DeterministicBytes(const google::protobuf::Message& message) {
+  std::string out;
+  google::protobuf::io::StringOutputStream stream(&out);
+  google::protobuf::io::CodedOutputStream coded(&stream);
+  coded.SetSerializationDeterministic(true);
+  message.SerializeToCodedStream(&coded);
+  coded.Trim();
+  return out;
+}
+
 void FillFullView(const QTable& q, pb::Policy* policy) {
   static constexpr char kLetters[] = {'N', 'E', 'S', 'W'};
   pb::QTable* table = policy->mutable_q_table();
@@ -170,7 +184,7 @@ grpc::Status PolicyReuseService::ImportPolicy(grpc::ServerContext* context,
   policy.set_measured_gain(test.mean_gain);
   policy.set_num_states(q->num_states());
   const std::string bytes = EncodeQTableBinary(*q);
-  policy.set_checksum(Crc32(bytes));
+  policy.set_checksum(QTableChecksum(bytes));
   *policy.mutable_create_time() = Now();
   if (auto s = store_.InsertPolicy(policy, bytes); !s.ok()) return ToGrpc(s);
   *response = std::move(policy);
@@ -279,9 +293,25 @@ grpc::Status PolicyReuseService::SubmitTask(grpc::ServerContext* context,
   if (request->request_id().size() > 128) {
     return ToGrpc(absl::InvalidArgumentError("request_id is longer than 128 bytes"));
   }
+  // A retry gets the job its first try made, before anything that could
+  // refuse it now (validation against today's library, the queue limit).
+  const std::string fingerprint = DeterministicBytes(request->spec());
+  if (!request->request_id().empty()) {
+    auto earlier = store_.FindJobByRequestId(request->request_id(), fingerprint);
+    if (earlier.ok() || !absl::IsNotFound(earlier.status())) {
+      if (!earlier.ok()) return ToGrpc(earlier.status());
+      *response = *std::move(earlier);
+      return grpc::Status::OK;
+    }
+  }
   auto spec = NormalizeJobSpec(request->spec(), store_);
   if (!spec.ok()) return ToGrpc(spec.status());
-  auto job = scheduler_.Submit(*spec, request->request_id());
+  std::vector<std::string> warnings;
+  if (!request->spec().from_scratch() && spec->from_scratch()) {
+    warnings.push_back(absl::StrCat("the library has no policy of ", spec->domain(),
+                                    " to reuse, so the task is learned from scratch"));
+  }
+  auto job = scheduler_.Submit(*spec, request->request_id(), fingerprint, warnings);
   if (!job.ok()) return ToGrpc(job.status());
   *response = *std::move(job);
   return grpc::Status::OK;

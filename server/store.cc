@@ -1,9 +1,17 @@
 #include "server/store.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <type_traits>
 #include <utility>
 
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -11,6 +19,8 @@
 #include "common/policy_codec.h"
 #include "nlohmann/json.hpp"
 #include "server/events.h"
+#include "server/log.h"
+#include "server/names.h"
 
 namespace policy_reuse::server {
 namespace {
@@ -44,6 +54,27 @@ CREATE TABLE job_events(
   data BLOB NOT NULL,
   PRIMARY KEY(job_id, seq)) WITHOUT ROWID;
 )sql",
+    // 2: run leases and cancel requests (job_lifecycle.h), reserved policy
+    // ids, idempotency fingerprints, candidates of active jobs, checkpoints,
+    // and the bytes of rows found damaged. Data fix-ups in MigrateData.
+    R"sql(
+ALTER TABLE jobs ADD COLUMN owner TEXT;
+ALTER TABLE jobs ADD COLUMN generation INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE jobs ADD COLUMN cancel_requested INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE jobs ADD COLUMN policy_id TEXT;
+ALTER TABLE jobs ADD COLUMN request_fingerprint BLOB;
+ALTER TABLE jobs ADD COLUMN damaged_data BLOB;
+CREATE UNIQUE INDEX jobs_by_policy_id ON jobs(policy_id) WHERE policy_id IS NOT NULL;
+CREATE TABLE job_candidates(
+  job_id INTEGER NOT NULL REFERENCES jobs(id) ON DELETE CASCADE,
+  policy_id TEXT NOT NULL,
+  PRIMARY KEY(job_id, policy_id)) WITHOUT ROWID;
+CREATE INDEX job_candidates_by_policy ON job_candidates(policy_id);
+CREATE TABLE job_checkpoints(
+  job_id INTEGER PRIMARY KEY REFERENCES jobs(id) ON DELETE CASCADE,
+  sequence INTEGER NOT NULL,
+  data BLOB NOT NULL);
+)sql",
 };
 static_assert(std::size(kMigrations) == kSchemaVersion);
 
@@ -58,8 +89,9 @@ absl::StatusOr<Message> ParseBlob(const std::string& bytes, absl::string_view wh
 
 // Reads the rows of a prepared `SELECT key, blob ... LIMIT page_size + 1` into
 // a page: the extra row only tells that another page follows.
-template <typename Message>
-absl::Status ReadPage(Statement& stmt, int page_size, absl::string_view what, Page<Message>& page) {
+// `parse(key, blob)` turns a row into an item.
+template <typename Message, typename Parse>
+absl::Status ReadPageWith(Statement& stmt, int page_size, const Parse& parse, Page<Message>& page) {
   std::string last;
   for (;;) {
     auto row = stmt.Step();
@@ -70,10 +102,20 @@ absl::Status ReadPage(Statement& stmt, int page_size, absl::string_view what, Pa
       return absl::OkStatus();
     }
     last = stmt.ColumnText(0);
-    auto parsed = ParseBlob<Message>(stmt.ColumnBlob(1), what);
+    absl::StatusOr<Message> parsed = parse(last, stmt.ColumnBlob(1));
     if (!parsed.ok()) return parsed.status();
     page.items.push_back(*std::move(parsed));
   }
+}
+
+template <typename Message>
+absl::Status ReadPage(Statement& stmt, int page_size, absl::string_view what, Page<Message>& page) {
+  return ReadPageWith(
+      stmt, page_size,
+      [what](const std::string&, const std::string& blob) {
+        return ParseBlob<Message>(blob, what);
+      },
+      page);
 }
 
 // Reads the single blob column of a prepared, bound query for one row;
@@ -108,8 +150,28 @@ std::string LabelsJson(const google::protobuf::Map<std::string, std::string>& la
   return j.dump();
 }
 
-absl::Status InsertPolicyRow(Connection& db, const pb::Policy& policy,
-                             const std::string& q_binary) {
+// The job that reserved policy id `id`, other than `except_job`, if any.
+absl::StatusOr<int64_t> JobReservingPolicy(Connection& db, const std::string& id,
+                                           int64_t except_job) {
+  auto stmt = db.Prepare("SELECT id FROM jobs WHERE policy_id = ? AND id != ?");
+  if (!stmt.ok()) return stmt.status();
+  stmt->Bind(1, id).Bind(2, except_job);
+  auto row = stmt->Step();
+  if (!row.ok()) return row.status();
+  return *row ? stmt->ColumnInt(0) : 0;
+}
+
+// Inserts a policy row. `owner_job` is the job learning it (whose
+// reservation the id is), or 0 for an import.
+absl::Status InsertPolicyRow(Connection& db, const pb::Policy& policy, const std::string& q_binary,
+                             int64_t owner_job = 0) {
+  const std::string id = policy.name().substr(std::string("policies/").size());
+  auto reserved = JobReservingPolicy(db, id, owner_job);
+  if (!reserved.ok()) return reserved.status();
+  if (*reserved != 0) {
+    return absl::AlreadyExistsError(
+        absl::StrCat(policy.name(), " is reserved for the policy jobs/", *reserved, " will learn"));
+  }
   auto stmt = db.Prepare(
       "INSERT INTO policies(id, domain_id, goals_key, labels, meta, q_table, checksum)"
       " VALUES(?, ?, ?, ?, ?, ?, ?)");
@@ -139,10 +201,65 @@ std::string GoalsKey(const pb::Task& task) {
   });
 }
 
+std::string DefaultPolicyId(int64_t job_id) { return absl::StrCat(kJobPolicyPrefix, job_id); }
+
+namespace {
+
+// Takes the exclusive lock that says "a prserver has this database open":
+// an flock on "<path>.lock", held until the descriptor closes (at exit or
+// death, so a crash never leaves it stale). The file records the holder's
+// pid for the message a second server prints.
+absl::StatusOr<int> LockDatabase(const std::string& path) {
+  const std::string lock_path = path + ".lock";
+  const int fd = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0600);
+  if (fd < 0) {
+    return absl::FailedPreconditionError(
+        absl::StrCat("cannot open lock file ", lock_path, ": ", std::strerror(errno)));
+  }
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int error = errno;
+    char holder[32] = {};
+    const ssize_t n = pread(fd, holder, sizeof(holder) - 1, 0);
+    close(fd);
+    if (error == EWOULDBLOCK) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("database ", path, " is in use by another prserver (pid ",
+                       n > 0 ? absl::StripAsciiWhitespace(holder) : "unknown", ", lock file ",
+                       lock_path, "); two servers on one SQLite file would both run its jobs"));
+    }
+    return absl::FailedPreconditionError(
+        absl::StrCat("cannot lock ", lock_path, ": ", std::strerror(error)));
+  }
+  const std::string pid = absl::StrCat(getpid(), "\n");
+  if (ftruncate(fd, 0) != 0 || pwrite(fd, pid.data(), pid.size(), 0) < 0) {
+    LogWarning(absl::StrCat("cannot write the pid into ", lock_path));
+  }
+  return fd;
+}
+
+}  // namespace
+
+Store::~Store() {
+  {
+    absl::MutexLock lock(&write_mu_);
+    writer_.reset();
+  }
+  {
+    absl::MutexLock lock(&read_mu_);
+    readers_.clear();
+  }
+  close(lock_fd_);
+}
+
 absl::StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
+  auto lock_fd = LockDatabase(path);
+  if (!lock_fd.ok()) return lock_fd.status();
   auto writer = Connection::Open(path);
-  if (!writer.ok()) return writer.status();
-  auto store = std::unique_ptr<Store>(new Store(path, *std::move(writer)));
+  if (!writer.ok()) {
+    close(*lock_fd);
+    return writer.status();
+  }
+  auto store = std::unique_ptr<Store>(new Store(path, *lock_fd, *std::move(writer)));
   {
     absl::MutexLock lock(&store->write_mu_);
     if (auto s = store->Migrate(); !s.ok()) return s;
@@ -150,6 +267,63 @@ absl::StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
   if (auto s = store->EnsureOfficeDomain(); !s.ok()) return s;
   return store;
 }
+
+namespace {
+
+// The parts of a migration SQL cannot do, run in its transaction.
+absl::Status MigrateData(Connection& db, int to_version) {
+  if (to_version != 2) return absl::OkStatus();
+  // Checksums were the CRC of the whole encoding (the same residue for every
+  // table); they become QTableChecksum, in the column and in the metadata.
+  std::vector<std::pair<std::string, std::string>> policies;  // id, new meta
+  std::vector<uint32_t> checksums;
+  {
+    auto stmt = db.Prepare("SELECT id, meta, q_table FROM policies");
+    if (!stmt.ok()) return stmt.status();
+    for (;;) {
+      auto row = stmt->Step();
+      if (!row.ok()) return row.status();
+      if (!*row) break;
+      pb::Policy meta;
+      const uint32_t checksum = QTableChecksum(stmt->ColumnBlob(2));
+      if (meta.ParseFromString(stmt->ColumnBlob(1))) meta.set_checksum(checksum);
+      policies.emplace_back(stmt->ColumnText(0), meta.SerializeAsString());
+      checksums.push_back(checksum);
+    }
+  }
+  auto update = db.Prepare("UPDATE policies SET meta = ?, checksum = ? WHERE id = ?");
+  if (!update.ok()) return update.status();
+  for (size_t i = 0; i < policies.size(); ++i) {
+    update->Reset();
+    absl::Status s = update->BindBlob(1, policies[i].second)
+                         .Bind(2, static_cast<int64_t>(checksums[i]))
+                         .Bind(3, policies[i].first)
+                         .Run();
+    if (!s.ok()) return s;
+  }
+  // Active jobs' candidates, so they cannot be deleted from under them.
+  auto jobs = db.Prepare("SELECT id, data FROM jobs WHERE state IN (1, 2)");
+  if (!jobs.ok()) return jobs.status();
+  auto insert = db.Prepare("INSERT OR IGNORE INTO job_candidates(job_id, policy_id) VALUES(?, ?)");
+  if (!insert.ok()) return insert.status();
+  for (;;) {
+    auto row = jobs->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) break;
+    pb::Job job;
+    if (!job.ParseFromString(jobs->ColumnBlob(1))) continue;
+    for (const std::string& name : job.spec().candidate_policies()) {
+      insert->Reset();
+      absl::Status s = insert->Bind(1, jobs->ColumnInt(0))
+                           .Bind(2, name.substr(std::string("policies/").size()))
+                           .Run();
+      if (!s.ok()) return s;
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
 
 absl::Status Store::Migrate() {
   auto version_stmt = writer_->Prepare("PRAGMA user_version");
@@ -165,6 +339,7 @@ absl::Status Store::Migrate() {
   for (int v = version; v < kSchemaVersion; ++v) {
     if (auto s = writer_->Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
     absl::Status s = writer_->Exec(kMigrations[v]);
+    if (s.ok()) s = MigrateData(*writer_, v + 1);
     if (s.ok()) s = writer_->Exec(absl::StrCat("PRAGMA user_version = ", v + 1));
     if (!s.ok()) {
       (void)writer_->Exec("ROLLBACK");
@@ -294,6 +469,11 @@ absl::Status Store::DeleteDomain(const std::string& id) {
 // --- Policies ---
 
 absl::Status Store::InsertPolicy(const pb::Policy& policy, const std::string& q_binary) {
+  if (absl::StartsWith(policy.name(), absl::StrCat("policies/", kJobPolicyPrefix))) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("policy_id: ids starting with '", kJobPolicyPrefix,
+                     "' are kept for the policies jobs learn; choose another"));
+  }
   return Write([&](Connection& db) { return InsertPolicyRow(db, policy, q_binary); });
 }
 
@@ -322,7 +502,7 @@ absl::StatusOr<std::string> Store::GetPolicyTable(const std::string& id) {
     if (!row.ok()) return row.status();
     if (!*row) return absl::NotFoundError(absl::StrCat("policies/", id, " does not exist"));
     bytes = stmt->ColumnBlob(0);
-    if (Crc32(bytes) != static_cast<uint32_t>(stmt->ColumnInt(1))) {
+    if (QTableChecksum(bytes) != static_cast<uint32_t>(stmt->ColumnInt(1))) {
       return absl::DataLossError(
           absl::StrCat("stored Q table of policies/", id, " fails its checksum"));
     }
@@ -360,6 +540,19 @@ absl::StatusOr<Page<pb::Policy>> Store::ListPolicies(const PolicyFilter& filter,
 
 absl::Status Store::DeletePolicy(const std::string& id) {
   return Write([&](Connection& db) -> absl::Status {
+    auto user = db.Prepare(
+        "SELECT j.id, j.state FROM job_candidates c JOIN jobs j ON j.id = c.job_id"
+        " WHERE c.policy_id = ? AND j.state IN (1, 2) ORDER BY j.id LIMIT 1");
+    if (!user.ok()) return user.status();
+    user->Bind(1, id);
+    auto used = user->Step();
+    if (!used.ok()) return used.status();
+    if (*used) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "policies/", id, " is a candidate of jobs/", user->ColumnInt(0), ", which is ",
+          pb::JobState_Name(static_cast<pb::JobState>(user->ColumnInt(1))),
+          "; cancel the job or wait for it to end"));
+    }
     auto stmt = db.Prepare("DELETE FROM policies WHERE id = ?");
     if (!stmt.ok()) return stmt.status();
     if (auto s = stmt->Bind(1, id).Run(); !s.ok()) return s;
@@ -406,48 +599,205 @@ absl::StatusOr<int64_t> JobIdFromName(const std::string& name) {
   return id;
 }
 
+constexpr char kDataLossPrefix[] = "DATA_LOSS: ";
+
+// The stand-in for a job row that does not parse: FAILED, saying so.
+pb::Job DamagedJob(int64_t id) {
+  pb::Job job;
+  job.set_name(JobName(id));
+  job.set_state(pb::FAILED);
+  job.set_error(absl::StrCat(kDataLossPrefix, "the stored job does not parse"));
+  return job;
+}
+
+// Parses a job row's data; false when it is damaged.
+bool ParseJobData(int64_t id, const std::string& bytes, pb::Job* job) {
+  return job->ParseFromString(bytes) && job->name() == JobName(id);
+}
+
+// A job row's data, or the FAILED stand-in.
+pb::Job ParseJobRow(int64_t id, const std::string& bytes) {
+  pb::Job job;
+  if (!ParseJobData(id, bytes, &job)) return DamagedJob(id);
+  return job;
+}
+
+// The columns of a job row a transition looks at.
+struct JobRow {
+  pb::JobState state = pb::JOB_STATE_UNSPECIFIED;
+  std::string owner;
+  int64_t generation = 0;
+  bool cancel_requested = false;
+  std::string data;
+};
+
+absl::StatusOr<JobRow> ReadJobRow(Connection& db, int64_t id) {
+  auto stmt = db.Prepare(
+      "SELECT state, COALESCE(owner, ''), generation, cancel_requested, data FROM jobs"
+      " WHERE id = ?");
+  if (!stmt.ok()) return stmt.status();
+  stmt->Bind(1, id);
+  auto row = stmt->Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return absl::NotFoundError(absl::StrCat(JobName(id), " does not exist"));
+  return JobRow{static_cast<pb::JobState>(stmt->ColumnInt(0)), stmt->ColumnText(1),
+                stmt->ColumnInt(2), stmt->ColumnInt(3) != 0, stmt->ColumnBlob(4)};
+}
+
+// ABORTED unless `lease` is the current run's.
+absl::Status CheckLease(const JobRow& row, const JobLease& lease, const std::string& name) {
+  if (row.owner == lease.owner && row.generation == lease.generation) return absl::OkStatus();
+  return absl::AbortedError(absl::StrCat(name, " is no longer owned by this run (owner ",
+                                         lease.owner, " generation ", lease.generation, ", now ",
+                                         row.owner, " generation ", row.generation, ")"));
+}
+
+// Writes the job row for `transition`: conditional on the current state
+// being one the transition starts from (and, with a lease, on the lease),
+// so that a write which lost a race changes nothing.
+absl::Status WriteJobRow(Connection& db, JobTransition transition, int64_t id, const pb::Job& job,
+                         const JobLease* lease) {
+  std::string sql = absl::StrCat("UPDATE jobs SET state = ?, data = ? WHERE id = ? AND state IN ",
+                                 FromStatesSql(transition));
+  if (lease != nullptr) sql += " AND owner = ? AND generation = ?";
+  auto stmt = db.Prepare(sql);
+  if (!stmt.ok()) return stmt.status();
+  stmt->Bind(1, static_cast<int64_t>(job.state())).BindBlob(2, job.SerializeAsString()).Bind(3, id);
+  if (lease != nullptr) stmt->Bind(4, lease->owner).Bind(5, lease->generation);
+  if (auto s = stmt->Run(); !s.ok()) return s;
+  if (db.Changes() != 1) {
+    return absl::AbortedError(absl::StrCat(job.name(), " changed under this ",
+                                           RuleOf(transition).name, "; nothing was written"));
+  }
+  return absl::OkStatus();
+}
+
+// A transition's guard: the row's state must be one it starts from, and
+// the new state one it leads to.
+absl::Status Guard(JobTransition transition, const JobRow& row, pb::JobState to,
+                   const std::string& name) {
+  return CheckTransition(transition, row.state, to, name);
+}
+
+absl::Status CheckFingerprint(const pb::Job& job, const std::string& stored,
+                              const std::string& request_id, const std::string& fingerprint) {
+  if (stored == fingerprint) return absl::OkStatus();
+  return absl::InvalidArgumentError(
+      absl::StrCat("request_id '", request_id.substr(0, 64), "' was already used by ", job.name(),
+                   " for a different request; use a new request_id for a new job"));
+}
+
+// The job submitted with `request_id`, and its fingerprint; NOT_FOUND.
+absl::StatusOr<std::pair<pb::Job, std::string>> JobOfRequest(Connection& db,
+                                                             const std::string& request_id) {
+  auto find = db.Prepare(
+      "SELECT id, data, COALESCE(request_fingerprint, x'') FROM jobs WHERE request_id = ?");
+  if (!find.ok()) return find.status();
+  find->Bind(1, request_id);
+  auto row = find->Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return absl::NotFoundError("no job has this request_id");
+  return std::pair{ParseJobRow(find->ColumnInt(0), find->ColumnBlob(1)), find->ColumnBlob(2)};
+}
+
 }  // namespace
 
-absl::StatusOr<int64_t> Store::InsertJob(pb::Job job, const pb::JobEvent& first_event,
-                                         const std::string& request_id, bool* existed) {
+absl::StatusOr<pb::Job> Store::InsertJob(NewJob in, bool* existed) {
   *existed = false;
-  int64_t id = 0;
+  pb::Job& job = in.job;
   absl::Status s = Write([&](Connection& db) -> absl::Status {
-    if (!request_id.empty()) {
-      auto find = db.Prepare("SELECT id FROM jobs WHERE request_id = ?");
-      if (!find.ok()) return find.status();
-      find->Bind(1, request_id);
-      auto row = find->Step();
-      if (!row.ok()) return row.status();
-      if (*row) {
-        id = find->ColumnInt(0);
+    if (!in.request_id.empty()) {
+      auto earlier = JobOfRequest(db, in.request_id);
+      if (earlier.ok()) {
+        if (auto c = CheckFingerprint(earlier->first, earlier->second, in.request_id,
+                                      in.request_fingerprint);
+            !c.ok()) {
+          return c;
+        }
+        job = earlier->first;
         *existed = true;
         return absl::OkStatus();
       }
+      if (!absl::IsNotFound(earlier.status())) return earlier.status();
     }
-    auto stmt =
-        db.Prepare("INSERT INTO jobs(state, domain_id, request_id, data) VALUES(?, ?, ?, x'')");
+    const std::string explicit_id = job.spec().policy_id();
+    if (!job.spec().skip_library() && !explicit_id.empty()) {
+      if (absl::StartsWith(explicit_id, kJobPolicyPrefix)) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("spec.policy_id: ids starting with '", kJobPolicyPrefix,
+                         "' are kept for the policies jobs learn by default; choose another"));
+      }
+      auto taken = db.Prepare("SELECT 1 FROM policies WHERE id = ?");
+      if (!taken.ok()) return taken.status();
+      taken->Bind(1, explicit_id);
+      auto row = taken->Step();
+      if (!row.ok()) return row.status();
+      if (*row) {
+        return absl::AlreadyExistsError(
+            absl::StrCat("spec.policy_id: policies/", explicit_id, " already exists"));
+      }
+      auto reserved = JobReservingPolicy(db, explicit_id, 0);
+      if (!reserved.ok()) return reserved.status();
+      if (*reserved != 0) {
+        return absl::AlreadyExistsError(absl::StrCat("spec.policy_id: policies/", explicit_id,
+                                                     " is reserved for the policy jobs/", *reserved,
+                                                     " will learn"));
+      }
+    }
+    auto stmt = db.Prepare(
+        "INSERT INTO jobs(state, domain_id, request_id, request_fingerprint, data)"
+        " VALUES(?, ?, ?, ?, x'')");
     if (!stmt.ok()) return stmt.status();
     stmt->Bind(1, static_cast<int64_t>(job.state()))
         .Bind(2, job.spec().domain().substr(std::string("domains/").size()));
-    if (request_id.empty()) {
-      stmt->BindNull(3);
+    if (in.request_id.empty()) {
+      stmt->BindNull(3).BindNull(4);
     } else {
-      stmt->Bind(3, request_id);
+      stmt->Bind(3, in.request_id).BindBlob(4, in.request_fingerprint);
     }
     if (auto r = stmt->Run(); !r.ok()) return r;
-    id = db.LastInsertRowId();
-    job.set_name(absl::StrCat("jobs/", id));
-    job.set_last_sequence(first_event.sequence());
-    auto update = db.Prepare("UPDATE jobs SET data = ? WHERE id = ?");
+    const int64_t id = db.LastInsertRowId();
+    job.set_name(JobName(id));
+    job.set_last_sequence(in.first_event.sequence());
+    if (!job.spec().skip_library() && explicit_id.empty()) {
+      job.mutable_spec()->set_policy_id(DefaultPolicyId(id));
+    }
+    auto update = db.Prepare("UPDATE jobs SET data = ?, policy_id = ? WHERE id = ?");
     if (!update.ok()) return update.status();
-    if (auto r = update->BindBlob(1, job.SerializeAsString()).Bind(2, id).Run(); !r.ok()) return r;
-    pb::JobEvent event = first_event;
+    update->BindBlob(1, job.SerializeAsString());
+    if (job.spec().skip_library()) {
+      update->BindNull(2);
+    } else {
+      update->Bind(2, job.spec().policy_id());
+    }
+    if (auto r = update->Bind(3, id).Run(); !r.ok()) return r;
+    auto candidate = db.Prepare("INSERT INTO job_candidates(job_id, policy_id) VALUES(?, ?)");
+    if (!candidate.ok()) return candidate.status();
+    for (const std::string& name : job.spec().candidate_policies()) {
+      candidate->Reset();
+      absl::Status r =
+          candidate->Bind(1, id).Bind(2, name.substr(std::string("policies/").size())).Run();
+      if (!r.ok()) return r;
+    }
+    pb::JobEvent event = in.first_event;
     event.set_job(job.name());
     return InsertEvents(db, id, {event});
   });
   if (!s.ok()) return s;
-  return id;
+  return job;
+}
+
+absl::StatusOr<pb::Job> Store::FindJobByRequestId(const std::string& request_id,
+                                                  const std::string& request_fingerprint) {
+  pb::Job job;
+  absl::Status s = Read([&](Connection& db) -> absl::Status {
+    auto earlier = JobOfRequest(db, request_id);
+    if (!earlier.ok()) return earlier.status();
+    job = earlier->first;
+    return CheckFingerprint(earlier->first, earlier->second, request_id, request_fingerprint);
+  });
+  if (!s.ok()) return s;
+  return job;
 }
 
 absl::StatusOr<pb::Job> Store::GetJob(int64_t id) {
@@ -456,9 +806,10 @@ absl::StatusOr<pb::Job> Store::GetJob(int64_t id) {
     auto stmt = db.Prepare("SELECT data FROM jobs WHERE id = ?");
     if (!stmt.ok()) return stmt.status();
     stmt->Bind(1, id);
-    auto one = ReadOne<pb::Job>(*stmt, absl::StrCat("jobs/", id), "job");
-    if (!one.ok()) return one.status();
-    job = *std::move(one);
+    auto row = stmt->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return absl::NotFoundError(absl::StrCat(JobName(id), " does not exist"));
+    job = ParseJobRow(id, stmt->ColumnBlob(0));
     return absl::OkStatus();
   });
   if (!s.ok()) return s;
@@ -482,7 +833,14 @@ absl::StatusOr<Page<pb::Job>> Store::ListJobs(pb::JobState state, int page_size,
     stmt->Bind(i++, after_id);
     if (state != pb::JOB_STATE_UNSPECIFIED) stmt->Bind(i++, static_cast<int64_t>(state));
     stmt->Bind(i++, static_cast<int64_t>(page_size) + 1);
-    return ReadPage(*stmt, page_size, "job", page);
+    return ReadPageWith(
+        *stmt, page_size,
+        [](const std::string& key, const std::string& blob) -> absl::StatusOr<pb::Job> {
+          int64_t id = 0;
+          (void)absl::SimpleAtoi(key, &id);
+          return ParseJobRow(id, blob);
+        },
+        page);
   });
   if (!s.ok()) return s;
   return page;
@@ -500,23 +858,228 @@ absl::StatusOr<std::vector<int64_t>> Store::JobIdsInState(pb::JobState state) {
   return ids;
 }
 
-absl::Status Store::UpdateJob(const pb::Job& job, const std::vector<pb::JobEvent>& events,
-                              const pb::Policy* policy, const std::string* q_binary) {
+namespace {
+
+// data loss: ends a job whose row does not parse FAILED, keeping the bytes
+// found in damaged_data for a person to look at.
+absl::Status MarkDamaged(Connection& db, int64_t id, const JobRow& row) {
+  if (auto s = Guard(JobTransition::kDataLoss, row, pb::FAILED, JobName(id)); !s.ok()) return s;
+  pb::Job job = DamagedJob(id);
+  *job.mutable_end_time() = Now();
+  auto last = db.Prepare("SELECT COALESCE(MAX(seq), 0) FROM job_events WHERE job_id = ?");
+  if (!last.ok()) return last.status();
+  last->Bind(1, id);
+  if (auto r = last->Step(); !r.ok()) return r.status();
+  pb::JobEvent event = StateEvent(pb::FAILED, job.error());
+  event.set_job(job.name());
+  event.set_sequence(last->ColumnInt(0) + 1);
+  job.set_last_sequence(event.sequence());
+  auto keep = db.Prepare("UPDATE jobs SET damaged_data = data, policy_id = NULL WHERE id = ?");
+  if (!keep.ok()) return keep.status();
+  if (auto s = keep->Bind(1, id).Run(); !s.ok()) return s;
+  if (auto s = WriteJobRow(db, JobTransition::kDataLoss, id, job, nullptr); !s.ok()) return s;
+  LogError(absl::StrCat(job.name(), ": ", job.error(), "; marked FAILED"));
+  return InsertEvents(db, id, {event});
+}
+
+}  // namespace
+
+absl::StatusOr<Store::ClaimedJob> Store::ClaimJob(int64_t id, const std::string& owner) {
+  ClaimedJob claimed;
+  bool damaged = false;
+  absl::Status s = Write([&](Connection& db) -> absl::Status {
+    auto row = ReadJobRow(db, id);
+    if (!row.ok()) return row.status();
+    if (auto g = Guard(JobTransition::kClaim, *row, pb::RUNNING, JobName(id)); !g.ok()) return g;
+    pb::Job job;
+    if (!ParseJobData(id, row->data, &job)) {
+      damaged = true;
+      return MarkDamaged(db, id, *row);
+    }
+    claimed.lease = {owner, row->generation + 1};
+    auto lease = db.Prepare("UPDATE jobs SET owner = ?, generation = ? WHERE id = ?");
+    if (!lease.ok()) return lease.status();
+    if (auto r = lease->Bind(1, owner).Bind(2, claimed.lease.generation).Bind(3, id).Run();
+        !r.ok()) {
+      return r;
+    }
+    const bool first_run = !job.has_start_time();
+    job.set_state(pb::RUNNING);
+    std::vector<pb::JobEvent> events;
+    if (first_run) {
+      *job.mutable_start_time() = Now();
+      pb::JobEvent running = StateEvent(pb::RUNNING, "");
+      running.set_job(job.name());
+      running.set_sequence(job.last_sequence() + 1);
+      job.set_last_sequence(running.sequence());
+      events.push_back(std::move(running));
+    }
+    if (auto w = WriteJobRow(db, JobTransition::kClaim, id, job, &claimed.lease); !w.ok()) return w;
+    if (auto e = InsertEvents(db, id, events); !e.ok()) return e;
+    auto checkpoint = db.Prepare("SELECT sequence, data FROM job_checkpoints WHERE job_id = ?");
+    if (!checkpoint.ok()) return checkpoint.status();
+    checkpoint->Bind(1, id);
+    auto found = checkpoint->Step();
+    if (!found.ok()) return found.status();
+    if (*found) {
+      claimed.checkpoint_sequence = checkpoint->ColumnInt(0);
+      claimed.checkpoint = checkpoint->ColumnBlob(1);
+    }
+    auto last = db.Prepare("SELECT COALESCE(MAX(seq), 0) FROM job_events WHERE job_id = ?");
+    if (!last.ok()) return last.status();
+    last->Bind(1, id);
+    if (auto r = last->Step(); !r.ok()) return r.status();
+    claimed.last_sequence = last->ColumnInt(0);
+    claimed.job = std::move(job);
+    return absl::OkStatus();
+  });
+  if (!s.ok()) return s;
+  if (damaged) return absl::DataLossError(absl::StrCat(JobName(id), " does not parse"));
+  return claimed;
+}
+
+absl::StatusOr<bool> Store::RecordProgress(const pb::Job& job, const JobLease& lease,
+                                           const std::vector<pb::JobEvent>& events,
+                                           const std::string* checkpoint,
+                                           int64_t checkpoint_sequence) {
   auto id = JobIdFromName(job.name());
   if (!id.ok()) return id.status();
+  bool cancel_requested = false;
   absl::Status s = Write([&](Connection& db) -> absl::Status {
-    auto stmt = db.Prepare("UPDATE jobs SET state = ?, data = ? WHERE id = ?");
-    if (!stmt.ok()) return stmt.status();
-    absl::Status r = stmt->Bind(1, static_cast<int64_t>(job.state()))
-                         .BindBlob(2, job.SerializeAsString())
-                         .Bind(3, *id)
-                         .Run();
-    if (!r.ok()) return r;
+    auto row = ReadJobRow(db, *id);
+    if (!row.ok()) return row.status();
+    if (auto l = CheckLease(*row, lease, job.name()); !l.ok()) return l;
+    if (auto g = Guard(JobTransition::kProgress, *row, job.state(), job.name()); !g.ok()) return g;
+    cancel_requested = row->cancel_requested;
+    if (auto w = WriteJobRow(db, JobTransition::kProgress, *id, job, &lease); !w.ok()) return w;
     if (auto e = InsertEvents(db, *id, events); !e.ok()) return e;
-    if (policy == nullptr) return absl::OkStatus();
-    return InsertPolicyRow(db, *policy, *q_binary);
+    if (checkpoint == nullptr) return absl::OkStatus();
+    auto save = db.Prepare(
+        "INSERT OR REPLACE INTO job_checkpoints(job_id, sequence, data) VALUES(?, ?, ?)");
+    if (!save.ok()) return save.status();
+    return save->Bind(1, *id).Bind(2, checkpoint_sequence).BindBlob(3, *checkpoint).Run();
   });
-  return s;
+  if (!s.ok()) return s;
+  return cancel_requested;
+}
+
+absl::Status Store::FinishJob(const pb::Job& job, const JobLease& lease,
+                              const std::vector<pb::JobEvent>& events, const pb::Policy* policy,
+                              const std::string* q_binary) {
+  auto id = JobIdFromName(job.name());
+  if (!id.ok()) return id.status();
+  return Write([&](Connection& db) -> absl::Status {
+    auto row = ReadJobRow(db, *id);
+    if (!row.ok()) return row.status();
+    if (auto l = CheckLease(*row, lease, job.name()); !l.ok()) return l;
+    if (auto g = Guard(JobTransition::kFinish, *row, job.state(), job.name()); !g.ok()) return g;
+    if (job.state() == pb::SUCCEEDED && row->cancel_requested) {
+      return absl::CancelledError(absl::StrCat(job.name(), " was cancelled before it could end"));
+    }
+    if (auto w = WriteJobRow(db, JobTransition::kFinish, *id, job, &lease); !w.ok()) return w;
+    if (auto e = InsertEvents(db, *id, events); !e.ok()) return e;
+    auto drop = db.Prepare("DELETE FROM job_checkpoints WHERE job_id = ?");
+    if (!drop.ok()) return drop.status();
+    if (auto r = drop->Bind(1, *id).Run(); !r.ok()) return r;
+    auto done = db.Prepare("DELETE FROM job_candidates WHERE job_id = ?");
+    if (!done.ok()) return done.status();
+    if (auto r = done->Bind(1, *id).Run(); !r.ok()) return r;
+    if (policy != nullptr) return InsertPolicyRow(db, *policy, *q_binary, *id);
+    // Nothing learned: the reserved id is free again.
+    auto release = db.Prepare("UPDATE jobs SET policy_id = NULL WHERE id = ?");
+    if (!release.ok()) return release.status();
+    return release->Bind(1, *id).Run();
+  });
+}
+
+absl::StatusOr<std::vector<int64_t>> Store::InterruptRunningJobs() {
+  std::vector<int64_t> requeued;
+  absl::Status s = Write([&](Connection& db) -> absl::Status {
+    std::vector<int64_t> running;
+    auto ids = db.Prepare("SELECT id FROM jobs WHERE state = ? ORDER BY id");
+    if (!ids.ok()) return ids.status();
+    ids->Bind(1, static_cast<int64_t>(pb::RUNNING));
+    if (auto r = ReadColumn(*ids, running); !r.ok()) return r;
+    for (const int64_t id : running) {
+      auto row = ReadJobRow(db, id);
+      if (!row.ok()) return row.status();
+      pb::Job job;
+      if (!ParseJobData(id, row->data, &job)) {
+        if (auto m = MarkDamaged(db, id, *row); !m.ok()) return m;
+        continue;
+      }
+      if (auto g = Guard(JobTransition::kInterrupt, *row, pb::QUEUED, job.name()); !g.ok()) {
+        return g;
+      }
+      job.set_state(pb::QUEUED);
+      job.set_restarts(job.restarts() + 1);
+      if (auto w = WriteJobRow(db, JobTransition::kInterrupt, id, job, nullptr); !w.ok()) return w;
+      requeued.push_back(id);
+    }
+    // Queued rows that do not parse would fail their claim; end them now.
+    std::vector<int64_t> queued;
+    auto q = db.Prepare("SELECT id FROM jobs WHERE state = ? ORDER BY id");
+    if (!q.ok()) return q.status();
+    q->Bind(1, static_cast<int64_t>(pb::QUEUED));
+    if (auto r = ReadColumn(*q, queued); !r.ok()) return r;
+    for (const int64_t id : queued) {
+      auto row = ReadJobRow(db, id);
+      if (!row.ok()) return row.status();
+      pb::Job job;
+      if (ParseJobData(id, row->data, &job)) continue;
+      if (auto m = MarkDamaged(db, id, *row); !m.ok()) return m;
+      requeued.erase(std::remove(requeued.begin(), requeued.end(), id), requeued.end());
+    }
+    return absl::OkStatus();
+  });
+  if (!s.ok()) return s;
+  return requeued;
+}
+
+absl::StatusOr<pb::Job> Store::CancelQueuedJob(int64_t id) {
+  pb::Job job;
+  absl::Status s = Write([&](Connection& db) -> absl::Status {
+    auto row = ReadJobRow(db, id);
+    if (!row.ok()) return row.status();
+    if (auto g = Guard(JobTransition::kCancelQueued, *row, pb::CANCELLED, JobName(id)); !g.ok()) {
+      return g;
+    }
+    if (!ParseJobData(id, row->data, &job)) {
+      job = DamagedJob(id);
+      return MarkDamaged(db, id, *row);
+    }
+    job.set_state(pb::CANCELLED);
+    *job.mutable_end_time() = Now();
+    pb::JobEvent e = StateEvent(pb::CANCELLED, "cancelled by request while queued");
+    e.set_job(job.name());
+    e.set_sequence(job.last_sequence() + 1);
+    job.set_last_sequence(e.sequence());
+    if (auto w = WriteJobRow(db, JobTransition::kCancelQueued, id, job, nullptr); !w.ok()) return w;
+    auto release = db.Prepare("UPDATE jobs SET policy_id = NULL WHERE id = ?");
+    if (!release.ok()) return release.status();
+    if (auto r = release->Bind(1, id).Run(); !r.ok()) return r;
+    auto done = db.Prepare("DELETE FROM job_candidates WHERE job_id = ?");
+    if (!done.ok()) return done.status();
+    if (auto r = done->Bind(1, id).Run(); !r.ok()) return r;
+    return InsertEvents(db, id, {e});
+  });
+  if (!s.ok()) return s;
+  return job;
+}
+
+absl::Status Store::RequestCancel(int64_t id) {
+  return Write([&](Connection& db) -> absl::Status {
+    auto row = ReadJobRow(db, id);
+    if (!row.ok()) return row.status();
+    if (auto g = Guard(JobTransition::kRequestCancel, *row, pb::RUNNING, JobName(id)); !g.ok()) {
+      return g;
+    }
+    auto mark =
+        db.Prepare(absl::StrCat("UPDATE jobs SET cancel_requested = 1 WHERE id = ? AND state IN ",
+                                FromStatesSql(JobTransition::kRequestCancel)));
+    if (!mark.ok()) return mark.status();
+    return mark->Bind(1, id).Run();
+  });
 }
 
 absl::Status Store::DeleteJob(int64_t id) {
@@ -528,7 +1091,7 @@ absl::Status Store::DeleteJob(int64_t id) {
     if (!row.ok()) return row.status();
     if (!*row) return absl::NotFoundError(absl::StrCat("jobs/", id, " does not exist"));
     const auto state = static_cast<pb::JobState>(find->ColumnInt(0));
-    if (state == pb::QUEUED || state == pb::RUNNING) {
+    if (!IsTerminal(state)) {
       return absl::FailedPreconditionError(absl::StrCat(
           "jobs/", id, " is ", pb::JobState_Name(state), "; cancel it before deleting it"));
     }

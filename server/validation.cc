@@ -222,12 +222,10 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
     absl::BitGen gen;
     spec.mutable_seed()->set_value(absl::Uniform<uint64_t>(gen));
   }
+  // Whether the id is free is decided when the job is stored, atomically
+  // with reserving it (Store::InsertJob).
   if (!spec.policy_id().empty()) {
     if (auto s = ValidateId("spec.policy_id", spec.policy_id()); !s.ok()) return s;
-    if (!spec.skip_library() && store.GetPolicy(spec.policy_id()).ok()) {
-      return absl::AlreadyExistsError(
-          absl::StrCat("spec.policy_id: policies/", spec.policy_id(), " already exists"));
-    }
   }
   if (spec.policy_display_name().size() > 256) {
     return Invalid("spec.policy_display_name", "is longer than 256 bytes");

@@ -6,6 +6,7 @@ add_executable(pr_core_tests
   grid_map_test.cc
   paper_results_test.cc
   policy_codec_test.cc
+  policy_reuse_checkpoint_test.cc
   policy_reuse_test.cc
   q_learning_test.cc
 )
