@@ -105,6 +105,10 @@ int Submit(Connection& connection, const SubmitFlags& flags) {
   if (grpc::Status s = connection.stub().SubmitTask(context.get(), request, &job); !s.ok()) {
     return ReportRpcError(s);
   }
+  // On stderr, so that scripts reading the job name from stdout still can.
+  for (const std::string& warning : job.warnings()) {
+    std::cerr << "prclient: warning: " << warning << std::endl;
+  }
   if (!flags.follow) {
     PrintOne(connection.options(), job, [&](std::ostream& out) { out << job.name() << '\n'; });
     return kExitOk;

@@ -106,6 +106,7 @@ void PrintJobDetails(std::ostream& out, const pb::Job& job) {
   details.Add("Name", job.name());
   details.Add("State", StateName(job.state()));
   if (!job.error().empty()) details.Add("Error", job.error());
+  for (const std::string& warning : job.warnings()) details.Add("Warning", warning);
   details.Add("Domain", spec.domain());
   details.Add("Goals", FormatTask(spec.task()));
   details.Add("Candidates", Candidates(spec));

@@ -98,6 +98,13 @@ run "domains delete" 0 domains delete domains/tiny-two
 has "domains delete" "$OUT" "domains/tiny-two deleted"
 run "domains get deleted" 15 domains get tiny-two
 
+# --- reuse asked of an empty library: learned from scratch, and said -------
+run "empty library" 0 submit-task --domain office --goal 3,3 --total-trials 50 --skip-library
+has "empty library warning" "$ERR" "prclient: warning: the library has no policy of domains/office"
+has "empty library name on stdout" "$OUT" "jobs/"
+run "empty library job" 0 jobs get "$OUT"
+has "empty library job warning" "$OUT" "Warning:"
+
 # --- a job from scratch, then one reusing its policy ------------------------
 run "scratch follow" 0 submit-task --domain office --goal 12,15 --from-scratch \
   --total-trials 400 --seed 7 --policy-id src --label room=b --follow

@@ -3,6 +3,8 @@
 add_executable(pr_service_tests
   cancel_test.cc
   flow_test.cc
+  library_test.cc
+  lifecycle_test.cc
   protocol_test.cc
   restart_test.cc
   server_process.cc
@@ -10,7 +12,8 @@ add_executable(pr_service_tests
   validation_test.cc
   watch_test.cc
 )
-target_link_libraries(pr_service_tests PRIVATE pr_core pr_proto GTest::gtest_main)
+target_link_libraries(pr_service_tests PRIVATE pr_core pr_proto PkgConfig::SQLITE3 GTest::gtest_main
+  GTest::gmock)
 target_compile_definitions(pr_service_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>")
 add_dependencies(pr_service_tests prserver)
 gtest_discover_tests(pr_service_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS service)

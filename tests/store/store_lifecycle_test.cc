@@ -1,0 +1,141 @@
+// The store's job transitions in-process: leases that go stale can never
+// write, the lifecycle table guards every transition, one process per file.
+#include <filesystem>
+#include <string>
+
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "server/events.h"
+#include "server/job_lifecycle.h"
+#include "server/store.h"
+
+namespace policy_reuse::server {
+namespace {
+
+using ::testing::HasSubstr;
+
+class StoreLifecycleTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = (std::filesystem::temp_directory_path() / "prstore-XXXXXX").string();
+    dir_ = mkdtemp(tmpl.data());
+    auto store = Store::Open(dir_ + "/library.db");
+    ASSERT_TRUE(store.ok()) << store.status();
+    store_ = *std::move(store);
+  }
+  void TearDown() override {
+    store_.reset();
+    std::filesystem::remove_all(dir_);
+  }
+
+  int64_t Insert() {
+    Store::NewJob job;
+    job.job.set_state(pb::QUEUED);
+    job.job.mutable_spec()->set_domain("domains/office");
+    job.job.mutable_spec()->set_skip_library(true);
+    job.first_event = StateEvent(pb::QUEUED, "submitted");
+    job.first_event.set_sequence(1);
+    bool existed = false;
+    auto inserted = store_->InsertJob(job, &existed);
+    EXPECT_TRUE(inserted.ok()) << inserted.status();
+    return std::stoll(inserted->name().substr(5));
+  }
+
+  pb::JobEvent Event(int64_t sequence) {
+    pb::JobEvent e = StateEvent(pb::RUNNING, "progress");
+    e.set_sequence(sequence);
+    return e;
+  }
+
+  std::string dir_;
+  std::unique_ptr<Store> store_;
+};
+
+TEST_F(StoreLifecycleTest, ASecondOpenOfTheSameFileIsRefused) {
+  auto second = Store::Open(dir_ + "/library.db");
+  ASSERT_FALSE(second.ok());
+  EXPECT_EQ(second.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(second.status().message()), HasSubstr("in use by another prserver"));
+  // Released with the store.
+  store_.reset();
+  EXPECT_TRUE(Store::Open(dir_ + "/library.db").ok());
+}
+
+TEST_F(StoreLifecycleTest, AStaleRunCanNeverWrite) {
+  const int64_t id = Insert();
+  auto first = store_->ClaimJob(id, "a");
+  ASSERT_TRUE(first.ok()) << first.status();
+  EXPECT_EQ(first->lease.generation, 1);
+  EXPECT_EQ(first->last_sequence, 2);  // QUEUED, then RUNNING.
+  // The job is re-queued and claimed again by another run.
+  ASSERT_TRUE(store_->InterruptRunningJobs().ok());
+  auto second = store_->ClaimJob(id, "b");
+  ASSERT_TRUE(second.ok()) << second.status();
+  EXPECT_EQ(second->lease.generation, 2);
+  EXPECT_EQ(second->job.restarts(), 1);
+
+  EXPECT_TRUE(
+      absl::IsAborted(store_->RecordProgress(first->job, first->lease, {Event(3)}).status()));
+  ASSERT_TRUE(store_->RecordProgress(second->job, second->lease, {Event(3)}).ok());
+  pb::Job done = second->job;
+  done.set_state(pb::SUCCEEDED);
+  pb::JobEvent end = StateEvent(pb::SUCCEEDED, "");
+  end.set_sequence(4);
+  ASSERT_TRUE(store_->FinishJob(done, second->lease, {end}).ok());
+  // The stale run's end changes nothing: the job stays SUCCEEDED.
+  pb::Job stale = first->job;
+  stale.set_state(pb::FAILED);
+  EXPECT_FALSE(store_->FinishJob(stale, first->lease, {}).ok());
+  EXPECT_FALSE(store_->FinishJob(done, second->lease, {}).ok());  // Not RUNNING any more.
+  auto stored = store_->GetJob(id);
+  ASSERT_TRUE(stored.ok());
+  EXPECT_EQ(stored->state(), pb::SUCCEEDED);
+  EXPECT_EQ(*store_->LastSequence(id), 4);
+}
+
+TEST_F(StoreLifecycleTest, ARequestedCancelCannotEndSucceeded) {
+  const int64_t id = Insert();
+  auto run = store_->ClaimJob(id, "a");
+  ASSERT_TRUE(run.ok());
+  ASSERT_TRUE(store_->RequestCancel(id).ok());
+  auto progress = store_->RecordProgress(run->job, run->lease, {});
+  ASSERT_TRUE(progress.ok());
+  EXPECT_TRUE(*progress);  // The runner is told.
+  pb::Job done = run->job;
+  done.set_state(pb::SUCCEEDED);
+  EXPECT_TRUE(absl::IsCancelled(store_->FinishJob(done, run->lease, {})));
+  done.set_state(pb::CANCELLED);
+  EXPECT_TRUE(store_->FinishJob(done, run->lease, {}).ok());
+  EXPECT_TRUE(absl::IsFailedPrecondition(store_->RequestCancel(id)));
+}
+
+TEST_F(StoreLifecycleTest, QueuedCancelAndClaimRaceHasOneWinner) {
+  const int64_t id = Insert();
+  ASSERT_TRUE(store_->CancelQueuedJob(id).ok());
+  EXPECT_TRUE(absl::IsFailedPrecondition(store_->ClaimJob(id, "a").status()));
+  const int64_t other = Insert();
+  ASSERT_TRUE(store_->ClaimJob(other, "a").ok());
+  EXPECT_TRUE(absl::IsFailedPrecondition(store_->CancelQueuedJob(other).status()));
+}
+
+TEST(JobLifecycleTest, TheTableAllowsOnlyItsTransitions) {
+  EXPECT_TRUE(CheckTransition(JobTransition::kClaim, pb::QUEUED, pb::RUNNING, "jobs/1").ok());
+  EXPECT_FALSE(CheckTransition(JobTransition::kClaim, pb::SUCCEEDED, pb::RUNNING, "jobs/1").ok());
+  EXPECT_FALSE(CheckTransition(JobTransition::kFinish, pb::QUEUED, pb::SUCCEEDED, "jobs/1").ok());
+  EXPECT_FALSE(CheckTransition(JobTransition::kFinish, pb::RUNNING, pb::QUEUED, "jobs/1").ok());
+  EXPECT_TRUE(CheckTransition(JobTransition::kInterrupt, pb::RUNNING, pb::QUEUED, "jobs/1").ok());
+  EXPECT_EQ(FromStatesSql(JobTransition::kDataLoss), "(1, 2)");
+  for (pb::JobState terminal : {pb::SUCCEEDED, pb::FAILED, pb::CANCELLED}) {
+    for (int t = 0; t <= static_cast<int>(JobTransition::kDataLoss); ++t) {
+      for (int to = 1; to <= 5; ++to) {
+        EXPECT_FALSE(CheckTransition(static_cast<JobTransition>(t), terminal,
+                                     static_cast<pb::JobState>(to), "jobs/1")
+                         .ok())
+            << "no transition leaves a terminal state";
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace policy_reuse::server
