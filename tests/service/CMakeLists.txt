@@ -7,6 +7,7 @@ add_executable(pr_service_tests
   lifecycle_test.cc
   protocol_test.cc
   restart_test.cc
+  soak_test.cc
   server_process.cc
   test_util.cc
   validation_test.cc

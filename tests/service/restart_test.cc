@@ -40,7 +40,13 @@ class RestartTest : public ServiceTest {
 TEST_F(RestartTest, RunningAndQueuedJobsFinishAfterGracefulRestart) {
   ImportOfficeLibrary(*stub_);
   pb::JobSpec long_spec = OfficeSpec(12, 15, 11);
-  long_spec.mutable_total_trials()->set_value(30000);
+  // Slow by construction, not by the machine's speed: with gamma 0 the
+  // learned values carry no path to the goal, so most of the 15,000 trials
+  // run all H = 1000 steps (seconds of work), while the restart below comes
+  // after 400 events (milliseconds).
+  long_spec.mutable_total_trials()->set_value(15000);
+  long_spec.mutable_horizon()->set_value(1000);
+  long_spec.mutable_gamma()->set_value(0);
   long_spec.set_policy_id("long");
   // Named, so the rerun below reuses the same library although more
   // policies have joined it by then.
@@ -56,14 +62,14 @@ TEST_F(RestartTest, RunningAndQueuedJobsFinishAfterGracefulRestart) {
   Restart();
 
   const pb::Job resumed = WaitForState(*stub_, running.name(), pb::SUCCEEDED);
-  EXPECT_EQ(resumed.restarts(), 1);
+  ASSERT_EQ(resumed.restarts(), 1) << "the job ended before the restart; the test tested nothing";
   const pb::Job second = WaitForState(*stub_, queued.name(), pb::SUCCEEDED);
   EXPECT_EQ(second.restarts(), 0);
 
   const WatchResult all = Watch(*stub_, running.name());
   ASSERT_TRUE(all.status.ok());
   ExpectGapless(all.events);
-  ExpectEachTrialOnce(all.events, 30000);
+  ExpectEachTrialOnce(all.events, 15000);
   // What a client saw before the restart is exactly the stored prefix.
   for (size_t i = 0; i < before.events.size(); ++i) {
     ASSERT_EQ(all.events[i].SerializeAsString(), before.events[i].SerializeAsString()) << i;
