@@ -78,6 +78,7 @@ std::vector<Segment> PlanSegments(int num_candidates, const PolicyReuseConfig& c
     return {{ReusePhase::kScratch, -1, 0, config.selection_trials + config.reuse_trials}};
   }
   std::vector<Segment> plan;
+  plan.reserve(n + 1);
   const int per_candidate = config.selection_trials / n;
   for (int i = 0; i < n; ++i) {
     plan.push_back({ReusePhase::kSelection, i, i * per_candidate, per_candidate});

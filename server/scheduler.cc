@@ -27,7 +27,7 @@ std::string MakeOwnerId() {
 }  // namespace
 
 Scheduler::Scheduler(Store& store, StreamRegistry& streams, SchedulerOptions options)
-    : store_(store), streams_(streams), options_(std::move(options)), owner_(MakeOwnerId()) {}
+    : store_(store), streams_(streams), options_(options), owner_(MakeOwnerId()) {}
 
 absl::Status Scheduler::Start() {
   auto interrupted = store_.InterruptRunningJobs();

@@ -35,6 +35,7 @@ Exit RunServerToExit(const std::vector<std::string>& flags, const std::string& s
   if (pid == 0) {
     freopen(stderr_path.c_str(), "w", stderr);
     std::vector<char*> argv;
+    argv.reserve(args.size() + 1);
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
     execv(argv[0], argv.data());
