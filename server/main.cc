@@ -1,9 +1,12 @@
 // prserver: the Policy Reuse service.
 //
-// Serves the policyreuse.v1 API with server reflection and the standard
-// health service on. SIGINT/SIGTERM shut down gracefully: health turns
-// NOT_SERVING, watch streams end with UNAVAILABLE (and where to resume),
-// running jobs stop at their next trial and are resumed by the next start.
+// Serves the policyreuse.v1 API with server reflection (v1 and v1alpha) and
+// the standard health service. SIGINT/SIGTERM shut down gracefully: health
+// turns NOT_SERVING, watch streams end with UNAVAILABLE (and where to
+// resume), running jobs stop at their next trial and are resumed by the
+// next start.
+#include <sys/stat.h>
+
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -18,14 +21,20 @@
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
-#include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/health_check_service_interface.h"
+#include "server/auth.h"
+#include "server/health_service.h"
 #include "server/job_stream.h"
 #include "server/log.h"
+#include "server/parse_error_interceptor.h"
+#include "server/reflection_service.h"
 #include "server/scheduler.h"
 #include "server/service.h"
+#include "server/sqlite.h"
 #include "server/store.h"
+#include "server/validation.h"
+#include "server/watcher_limits.h"
 
 ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
           "Address to serve on; port 0 picks a free port (see --port_file).");
@@ -35,9 +44,32 @@ ABSL_FLAG(int, workers, 0, "Threads that run jobs; 0 means one per core.");
 ABSL_FLAG(int, queue_limit, 1000, "Most jobs queued or running at once.");
 ABSL_FLAG(std::string, log_level, "info", "debug, info, warning or error.");
 ABSL_FLAG(std::string, port_file, "", "If set, write the port served on to this file.");
+ABSL_FLAG(std::string, auth_token_file, "",
+          "File of bearer tokens, one per line ('#' comments); every call must carry "
+          "'authorization: Bearer <token>' with one of them. Tokens are also read from "
+          "PRSERVER_TOKEN (comma-separated). Several tokens allow rotation.");
 ABSL_FLAG(std::string, auth_token, "",
-          "If set, every call must carry 'authorization: Bearer <token>'. Also read from "
-          "PRSERVER_TOKEN.");
+          "A bearer token on the command line. Deprecated: any local user can read it in `ps`; "
+          "use --auth_token_file or PRSERVER_TOKEN.");
+ABSL_FLAG(bool, insecure, false,
+          "Allow listening on a non-loopback address with no auth token: anyone who can reach "
+          "the port can then read, change and delete everything.");
+ABSL_FLAG(bool, open_reflection, false,
+          "With auth on, serve reflection without a token too (health is always open).");
+ABSL_FLAG(std::string, durability, "normal",
+          "normal: a committed write survives a crash of prserver, not of the machine "
+          "(SQLite synchronous=NORMAL). full: it survives power loss too "
+          "(synchronous=FULL, an fsync per commit).");
+ABSL_FLAG(int, sqlite_readers, policy_reuse::server::StoreOptions{}.max_readers,
+          "Most SQLite reader connections open at once.");
+ABSL_FLAG(int, max_watchers_per_job, policy_reuse::server::kDefaultMaxWatchersPerJob,
+          "Most open WatchJob streams per job.");
+ABSL_FLAG(int, max_watchers, policy_reuse::server::kDefaultMaxWatchers,
+          "Most open WatchJob streams in total.");
+ABSL_FLAG(int, max_goals, policy_reuse::server::kDefaultMaxGoals, "Most goal cells per task.");
+ABSL_FLAG(int64_t, max_job_memory_bytes, policy_reuse::server::kDefaultMaxJobMemoryBytes,
+          "SubmitTask refuses a job whose estimated memory ((candidates + 4) x Q table size) "
+          "exceeds this.");
 ABSL_FLAG(std::string, tls_cert, "", "PEM certificate chain; with --tls_key, serve TLS.");
 ABSL_FLAG(std::string, tls_key, "", "PEM private key for --tls_cert.");
 ABSL_FLAG(int, max_message_bytes, 16 << 20, "Largest request or response message.");
@@ -72,9 +104,45 @@ int main(int argc, char** argv) {
                           ? absl::GetFlag(FLAGS_workers)
                           : std::max(1u, std::thread::hardware_concurrency());
   if (absl::GetFlag(FLAGS_queue_limit) < 1) return Fail("--queue_limit must be at least 1");
-  std::string token = absl::GetFlag(FLAGS_auth_token);
-  if (token.empty() && std::getenv("PRSERVER_TOKEN") != nullptr)
-    token = std::getenv("PRSERVER_TOKEN");
+  for (const auto& [name, value] :
+       {std::pair{"--max_watchers_per_job", absl::GetFlag(FLAGS_max_watchers_per_job)},
+        std::pair{"--max_watchers", absl::GetFlag(FLAGS_max_watchers)},
+        std::pair{"--max_goals", absl::GetFlag(FLAGS_max_goals)}}) {
+    if (value < 1) return Fail(absl::StrCat(name, " must be at least 1"));
+  }
+  if (absl::GetFlag(FLAGS_max_message_bytes) < 4096) {
+    return Fail("--max_message_bytes must be at least 4096");
+  }
+  StoreOptions store_options;
+  store_options.max_readers = absl::GetFlag(FLAGS_sqlite_readers);
+  if (store_options.max_readers < 1) return Fail("--sqlite_readers must be at least 1");
+  if (absl::GetFlag(FLAGS_durability) == "full") {
+    store_options.sqlite.synchronous = SqliteOptions::Synchronous::kFull;
+  } else if (absl::GetFlag(FLAGS_durability) != "normal") {
+    return Fail("--durability must be normal or full");
+  }
+  const char* env_tokens = std::getenv("PRSERVER_TOKEN");
+  auto tokens = LoadTokens(absl::GetFlag(FLAGS_auth_token), absl::GetFlag(FLAGS_auth_token_file),
+                           env_tokens == nullptr ? "" : env_tokens);
+  if (!tokens.ok()) return Fail(std::string(tokens.status().message()));
+  if (!absl::GetFlag(FLAGS_auth_token).empty()) {
+    LogWarning(
+        "--auth_token is visible to every local user in `ps`; use --auth_token_file or "
+        "PRSERVER_TOKEN");
+  }
+  const Authenticator auth(*std::move(tokens));
+  const std::string listen = absl::GetFlag(FLAGS_listen);
+  if (!IsLoopbackAddress(listen) && !auth.enabled()) {
+    if (!absl::GetFlag(FLAGS_insecure)) {
+      return Fail(absl::StrCat(
+          "refusing to listen on ", listen,
+          ", which other machines can reach, with no auth token: set --auth_token_file or "
+          "PRSERVER_TOKEN, or pass --insecure to expose the whole API without authentication"));
+    }
+    LogWarning(absl::StrCat("--insecure: ", listen,
+                            " serves the whole API (read, change, delete every domain, policy "
+                            "and job) to anyone who can reach it, without authentication"));
+  }
 
   // Signals go to a waiting thread, never interrupting a worker mid-write.
   sigset_t signals;
@@ -86,16 +154,36 @@ int main(int argc, char** argv) {
   const std::string db_path = absl::GetFlag(FLAGS_db);
   const std::filesystem::path parent = std::filesystem::path(db_path).parent_path();
   std::error_code ec;
+  // The database, its -wal and -shm files and any directory made here are
+  // for this user only: the library and every job are in them.
+  umask(077);
   if (!parent.empty()) std::filesystem::create_directories(parent, ec);
-  auto store = Store::Open(db_path);
+  auto store = Store::Open(db_path, store_options);
   if (!store.ok()) return Fail(std::string(store.status().message()));
 
   StreamRegistry streams;
   Scheduler scheduler(**store, streams, {workers, absl::GetFlag(FLAGS_queue_limit)});
-  PolicyReuseService service(**store, scheduler, streams, {token});
+  ServiceOptions options;
+  options.auth = &auth;
+  options.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
+  options.max_watchers_per_job = absl::GetFlag(FLAGS_max_watchers_per_job);
+  options.max_watchers = absl::GetFlag(FLAGS_max_watchers);
+  options.job_limits.max_goals = absl::GetFlag(FLAGS_max_goals);
+  options.job_limits.max_job_memory_bytes = absl::GetFlag(FLAGS_max_job_memory_bytes);
+  PolicyReuseService service(**store, scheduler, streams, options);
 
-  grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  const std::string api = pb::PolicyReuse::service_full_name();
+  HealthService health({api});
+  ReflectionOptions reflection;
+  reflection.services = {api, grpc::health::v1::Health::service_full_name(),
+                         grpc::reflection::v1::ServerReflection::service_full_name(),
+                         grpc::reflection::v1alpha::ServerReflection::service_full_name()};
+  if (!absl::GetFlag(FLAGS_open_reflection)) reflection.auth = &auth;
+  ReflectionV1Service reflection_v1(reflection);
+  ReflectionV1AlphaService reflection_v1alpha(reflection);
+
+  // Ours is served instead (see health_service.h).
+  grpc::EnableDefaultHealthCheckService(false);
   grpc::ServerBuilder builder;
   std::shared_ptr<grpc::ServerCredentials> credentials = grpc::InsecureServerCredentials();
   if (!absl::GetFlag(FLAGS_tls_cert).empty() || !absl::GetFlag(FLAGS_tls_key).empty()) {
@@ -113,12 +201,17 @@ int main(int argc, char** argv) {
   builder.SetMaxReceiveMessageSize(absl::GetFlag(FLAGS_max_message_bytes));
   builder.SetMaxSendMessageSize(absl::GetFlag(FLAGS_max_message_bytes));
   builder.RegisterService(&service);
+  builder.RegisterService(&health);
+  builder.RegisterService(&reflection_v1);
+  builder.RegisterService(&reflection_v1alpha);
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
+  interceptors.push_back(std::make_unique<ParseErrorInterceptorFactory>());
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {
     return Fail(absl::StrCat("cannot listen on ", absl::GetFlag(FLAGS_listen)));
   }
   if (auto s = scheduler.Start(); !s.ok()) return Fail(std::string(s.message()));
-  server->GetHealthCheckService()->SetServingStatus(true);
 
   const std::string host =
       absl::GetFlag(FLAGS_listen).substr(0, absl::GetFlag(FLAGS_listen).rfind(':'));
@@ -127,14 +220,18 @@ int main(int argc, char** argv) {
     std::ofstream(tmp) << port << "\n";
     std::filesystem::rename(tmp, absl::GetFlag(FLAGS_port_file), ec);
   }
-  std::printf("prserver listening on %s:%d (database %s, %d workers)\n", host.c_str(), port,
-              db_path.c_str(), workers);
+  std::printf("prserver listening on %s:%d (database %s, %d workers, %s)\n", host.c_str(), port,
+              db_path.c_str(), workers,
+              auth.enabled()
+                  ? (absl::GetFlag(FLAGS_open_reflection) ? "auth on; health and reflection open"
+                                                          : "auth on; health open")
+                  : "no auth");
   std::fflush(stdout);
 
   int signal_number = 0;
   sigwait(&signals, &signal_number);
   LogInfo(absl::StrCat("signal ", signal_number, ": shutting down"));
-  server->GetHealthCheckService()->SetServingStatus(false);
+  health.Shutdown();
   service.BeginShutdown();
   scheduler.Shutdown();
   server->Shutdown(std::chrono::system_clock::now() +

@@ -26,7 +26,8 @@ absl::Status SqliteError(sqlite3* db, int rc, absl::string_view what) {
   }
 }
 
-absl::StatusOr<std::unique_ptr<Connection>> Connection::Open(const std::string& path) {
+absl::StatusOr<std::unique_ptr<Connection>> Connection::Open(const std::string& path,
+                                                             const SqliteOptions& options) {
   // SQLite's memory statistics take a global mutex on every allocation of
   // every connection; nothing here reads them. Must precede initialization.
   static const bool configured = [] {
@@ -45,8 +46,10 @@ absl::StatusOr<std::unique_ptr<Connection>> Connection::Open(const std::string& 
   auto conn = std::unique_ptr<Connection>(new Connection(db));
   sqlite3_busy_timeout(db, 10000);
   sqlite3_extended_result_codes(db, 1);
-  if (auto s = conn->Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;"
-                          " PRAGMA foreign_keys=ON;");
+  const char* synchronous =
+      options.synchronous == SqliteOptions::Synchronous::kFull ? "FULL" : "NORMAL";
+  if (auto s = conn->Exec(absl::StrCat("PRAGMA journal_mode=WAL; PRAGMA synchronous=", synchronous,
+                                       "; PRAGMA foreign_keys=ON;"));
       !s.ok()) {
     return s;
   }

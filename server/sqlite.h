@@ -17,11 +17,24 @@ namespace policy_reuse::server {
 
 class Statement;
 
+struct SqliteOptions {
+  // What a committed transaction survives (SQLite's `synchronous` in WAL
+  // mode):
+  //   kNormal: a crash of the process, at any point; a power loss or OS
+  //            crash may lose the last transactions before the WAL was
+  //            synced at a checkpoint (never corrupts the file).
+  //   kFull:   also a power loss or OS crash: the WAL is synced at every
+  //            commit, which costs an fsync per transaction.
+  enum class Synchronous { kNormal, kFull };
+  Synchronous synchronous = Synchronous::kNormal;
+};
+
 class Connection {
  public:
   // Opens (creating if needed) `path` in WAL mode with foreign keys on and a
   // busy timeout, so a reader never sees `database is locked`.
-  static absl::StatusOr<std::unique_ptr<Connection>> Open(const std::string& path);
+  static absl::StatusOr<std::unique_ptr<Connection>> Open(const std::string& path,
+                                                          const SqliteOptions& options = {});
   ~Connection();
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;

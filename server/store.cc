@@ -139,10 +139,11 @@ std::string GoalsKey(const pb::Task& task) {
   });
 }
 
-absl::StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path) {
-  auto writer = Connection::Open(path);
+absl::StatusOr<std::unique_ptr<Store>> Store::Open(const std::string& path,
+                                                   const StoreOptions& options) {
+  auto writer = Connection::Open(path, options.sqlite);
   if (!writer.ok()) return writer.status();
-  auto store = std::unique_ptr<Store>(new Store(path, *std::move(writer)));
+  auto store = std::unique_ptr<Store>(new Store(path, options, *std::move(writer)));
   {
     absl::MutexLock lock(&store->write_mu_);
     if (auto s = store->Migrate(); !s.ok()) return s;
@@ -205,14 +206,24 @@ absl::Status Store::Read(const std::function<absl::Status(Connection&)>& body) {
   std::unique_ptr<Connection> conn;
   {
     absl::MutexLock lock(&read_mu_);
+    const auto available = [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(read_mu_) {
+      return !readers_.empty() || open_readers_ < options_.max_readers;
+    };
+    read_mu_.Await(absl::Condition(&available));
     if (!readers_.empty()) {
       conn = std::move(readers_.back());
       readers_.pop_back();
+    } else {
+      ++open_readers_;  // Reserved; opened below, outside the lock.
     }
   }
   if (conn == nullptr) {
-    auto opened = Connection::Open(path_);
-    if (!opened.ok()) return opened.status();
+    auto opened = Connection::Open(path_, options_.sqlite);
+    if (!opened.ok()) {
+      absl::MutexLock lock(&read_mu_);
+      --open_readers_;
+      return opened.status();
+    }
     conn = *std::move(opened);
   }
   absl::Status s = body(*conn);

@@ -43,6 +43,13 @@ struct PolicyFilter {
   std::map<std::string, std::string> labels;
 };
 
+struct StoreOptions {
+  SqliteOptions sqlite;
+  // Most reader connections open at once; a read beyond them waits for one
+  // to be returned (each holds file descriptors and a page cache).
+  int max_readers = 8;
+};
+
 // A canonical text form of a goal set, order-insensitive: "x,y;x,y" sorted.
 std::string GoalsKey(const pb::Task& task);
 
@@ -50,7 +57,8 @@ class Store {
  public:
   // Opens or creates the database, applies migrations up to kSchemaVersion,
   // and makes sure the built-in office domain exists.
-  static absl::StatusOr<std::unique_ptr<Store>> Open(const std::string& path);
+  static absl::StatusOr<std::unique_ptr<Store>> Open(const std::string& path,
+                                                     const StoreOptions& options = {});
 
   // --- Domains ---
   absl::Status CreateDomain(const pb::Domain& domain);  // name = domains/{id}
@@ -92,8 +100,8 @@ class Store {
   absl::StatusOr<int64_t> LastSequence(int64_t job_id);
 
  private:
-  explicit Store(std::string path, std::unique_ptr<Connection> writer)
-      : path_(std::move(path)), writer_(std::move(writer)) {}
+  explicit Store(std::string path, StoreOptions options, std::unique_ptr<Connection> writer)
+      : path_(std::move(path)), options_(options), writer_(std::move(writer)) {}
   absl::Status Migrate() ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
   absl::Status EnsureOfficeDomain();
 
@@ -104,10 +112,12 @@ class Store {
   absl::Status Read(const std::function<absl::Status(Connection&)>& body);
 
   const std::string path_;
+  const StoreOptions options_;
   absl::Mutex write_mu_;
   std::unique_ptr<Connection> writer_ ABSL_GUARDED_BY(write_mu_);
   absl::Mutex read_mu_;
   std::vector<std::unique_ptr<Connection>> readers_ ABSL_GUARDED_BY(read_mu_);
+  int open_readers_ ABSL_GUARDED_BY(read_mu_) = 0;  // Idle in readers_ or in use.
 };
 
 }  // namespace policy_reuse::server
