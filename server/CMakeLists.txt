@@ -1,15 +1,21 @@
 # The service: adapts the learning core to gRPC and SQLite.
 add_library(pr_server
+  auth.cc
   events.cc
+  health_service.cc
   job_runner.cc
   job_stream.cc
   log.cc
   names.cc
+  parse_error_interceptor.cc
+  quote.cc
+  reflection_service.cc
   scheduler.cc
   service.cc
   sqlite.cc
   store.cc
   validation.cc
+  watcher_limits.cc
 )
 target_include_directories(pr_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pr_server
@@ -19,5 +25,6 @@ target_link_libraries(pr_server
 )
 
 add_executable(prserver main.cc)
-target_link_libraries(prserver PRIVATE pr_server grpc++_reflection absl::flags absl::flags_parse
+# Not grpc++_reflection: prserver serves its own (server/reflection_service.h).
+target_link_libraries(prserver PRIVATE pr_server absl::flags absl::flags_parse
                                        absl::flags_usage)

@@ -53,6 +53,7 @@ std::shared_ptr<JobStream> StreamRegistry::Create(int64_t job_id, int64_t last_s
   auto stream = std::make_shared<JobStream>(last_sequence);
   absl::MutexLock lock(&mu_);
   streams_[job_id] = stream;
+  Touch(job_id);
   return stream;
 }
 
@@ -65,6 +66,44 @@ std::shared_ptr<JobStream> StreamRegistry::Find(int64_t job_id) const {
 void StreamRegistry::Remove(int64_t job_id) {
   absl::MutexLock lock(&mu_);
   streams_.erase(job_id);
+}
+
+uint64_t StreamRegistry::Generation() const {
+  absl::MutexLock lock(&mu_);
+  return generation_;
+}
+
+void StreamRegistry::Touch(int64_t job_id) {
+  if (touched_.size() >= 1024 && touched_.count(job_id) == 0) touched_.clear();
+  touched_[job_id] = ++generation_;
+  changed_.SignalAll();
+}
+
+std::shared_ptr<JobStream> StreamRegistry::WaitFor(int64_t job_id, uint64_t since,
+                                                   absl::Duration timeout) {
+  const absl::Time deadline = absl::Now() + timeout;
+  absl::MutexLock lock(&mu_);
+  for (;;) {
+    if (auto it = streams_.find(job_id); it != streams_.end()) return it->second;
+    if (all_woken_ > since) return nullptr;
+    if (auto it = touched_.find(job_id); it != touched_.end() && it->second > since) return nullptr;
+    if (changed_.WaitWithDeadline(&mu_, deadline)) {
+      // Timed out; the stream may still have appeared just now.
+      auto it = streams_.find(job_id);
+      return it == streams_.end() ? nullptr : it->second;
+    }
+  }
+}
+
+void StreamRegistry::Wake(int64_t job_id) {
+  absl::MutexLock lock(&mu_);
+  Touch(job_id);
+}
+
+void StreamRegistry::WakeAll() {
+  absl::MutexLock lock(&mu_);
+  all_woken_ = ++generation_;
+  changed_.SignalAll();
 }
 
 }  // namespace policy_reuse::server

@@ -57,6 +57,14 @@ class JobStream {
 };
 
 // The streams of the jobs running now, by job id.
+//
+// Watchers of a job that has not started yet wait here (WaitFor) instead of
+// polling the store: they sleep on a condition variable, costing no CPU,
+// until the job's stream is created, someone calls Wake(job_id) (a cancel,
+// which ends a queued job without a stream) or WakeAll() (shutdown), or
+// their timeout passes.
+//
+// Thread-safety: every method may be called from any thread.
 class StreamRegistry {
  public:
   std::shared_ptr<JobStream> Create(int64_t job_id, int64_t last_sequence);
@@ -64,8 +72,32 @@ class StreamRegistry {
   std::shared_ptr<JobStream> Find(int64_t job_id) const;
   void Remove(int64_t job_id);
 
+  // A counter that every Create, Wake and WakeAll advances. Read it before
+  // looking at the store, then pass it to WaitFor: a change in between
+  // ends the wait at once, so none is missed.
+  uint64_t Generation() const;
+  // Waits until the job's stream exists, or the job was created (its
+  // stream may already be gone again) or woken after `since`, or WakeAll
+  // was called after `since`, or `timeout` passed. Returns the stream if it
+  // exists, else null (the caller then re-reads the store).
+  std::shared_ptr<JobStream> WaitFor(int64_t job_id, uint64_t since, absl::Duration timeout);
+  // Ends the WaitFor calls for `job_id` now.
+  void Wake(int64_t job_id);
+  // Ends every WaitFor call now.
+  void WakeAll();
+
  private:
+  // Records that `job_id` changed, waking its waiters.
+  void Touch(int64_t job_id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+
   mutable absl::Mutex mu_;
+  absl::CondVar changed_;
+  uint64_t generation_ ABSL_GUARDED_BY(mu_) = 0;
+  // Job -> generation of its latest Create or Wake. Bounded: past 1024
+  // jobs the old entries go; a waiter whose entry went merely waits out
+  // its timeout.
+  std::map<int64_t, uint64_t> touched_ ABSL_GUARDED_BY(mu_);
+  uint64_t all_woken_ ABSL_GUARDED_BY(mu_) = 0;
   std::map<int64_t, std::shared_ptr<JobStream>> streams_ ABSL_GUARDED_BY(mu_);
 };
 

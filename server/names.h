@@ -17,15 +17,21 @@ absl::Status ValidateId(absl::string_view field, absl::string_view id);
 // The {id} of "domains/{id}" in `field`.
 absl::StatusOr<std::string> ParseDomainName(absl::string_view field, absl::string_view name);
 absl::StatusOr<std::string> ParsePolicyName(absl::string_view field, absl::string_view name);
+// "jobs/{n}" with n in canonical decimal: no sign, space or leading zero.
 absl::StatusOr<int64_t> ParseJobName(absl::string_view field, absl::string_view name);
 
 std::string DomainName(absl::string_view id);
 std::string PolicyName(absl::string_view id);
 std::string JobName(int64_t id);
 
-// Opaque page tokens wrapping the last key of the previous page.
-std::string EncodePageToken(absl::string_view key);
-absl::StatusOr<std::string> DecodePageToken(absl::string_view token);
+// Opaque page tokens wrapping the last key of the previous page, bound to
+// the list ("domains", "policies", "jobs") and to a canonical text of its
+// filter: a token from another list, or from the same list with another
+// filter, is INVALID_ARGUMENT rather than a silently wrong page.
+std::string EncodePageToken(absl::string_view list, absl::string_view filter,
+                            absl::string_view key);
+absl::StatusOr<std::string> DecodePageToken(absl::string_view list, absl::string_view filter,
+                                            absl::string_view token);
 
 // page_size 0 means the default (50); negative is an error; above 1000 is
 // clamped to 1000.

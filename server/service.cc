@@ -13,6 +13,8 @@
 #include "server/events.h"
 #include "server/job_runner.h"
 #include "server/names.h"
+#include "server/paging.h"
+#include "server/quote.h"
 #include "server/validation.h"
 
 namespace policy_reuse::server {
@@ -21,6 +23,17 @@ namespace {
 // Largest accepted map text: a 1024x1024 map with line breaks.
 constexpr size_t kMaxMapBytes = 1025 * 1024 + 16;
 constexpr int kEventBatch = 256;
+// Store rows read per query when filling a list page: a few maximal
+// domains, or many small policies and jobs.
+constexpr int kDomainChunk = 4;
+constexpr int kItemChunk = 50;
+// How long a watcher of a job with no live stream sleeps before it looks at
+// the store again, when nothing wakes it sooner. Only a job that ends
+// without ever running (and without a cancel through this service) relies
+// on it.
+constexpr absl::Duration kIdleWatchRecheck = absl::Seconds(2);
+
+std::string IdOf(const std::string& name) { return name.substr(name.find('/') + 1); }
 
 absl::Status WithField(absl::string_view field, const absl::Status& s) {
   if (s.ok()) return s;
@@ -52,15 +65,18 @@ grpc::Status PolicyReuseService::Admit(grpc::ServerContext* context) const {
   if (shutting_down_.load()) {
     return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is shutting down");
   }
-  if (options_.auth_token.empty()) return grpc::Status::OK;
-  const auto& metadata = context->client_metadata();
-  const auto it = metadata.find("authorization");
-  const std::string expected = absl::StrCat("Bearer ", options_.auth_token);
-  if (it == metadata.end() || std::string(it->second.data(), it->second.size()) != expected) {
-    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
-                        "missing or wrong 'authorization: Bearer <token>' metadata");
-  }
-  return grpc::Status::OK;
+  if (options_.auth == nullptr) return grpc::Status::OK;
+  return options_.auth->Check(*context);
+}
+
+void PolicyReuseService::BeginShutdown() {
+  shutting_down_ = true;
+  streams_.WakeAll();
+}
+
+size_t PolicyReuseService::PageBudget() const {
+  const size_t limit = static_cast<size_t>(std::max(options_.max_message_bytes, 1 << 16));
+  return std::min(kDefaultPageBudgetBytes, limit - std::min(limit / 2, size_t{64} << 10));
 }
 
 // --- Domains ---
@@ -77,6 +93,11 @@ grpc::Status PolicyReuseService::CreateDomain(grpc::ServerContext* context,
   }
   auto map = GridMap::Parse(text);
   if (!map.ok()) return ToGrpc(WithField("domain.map_text", map.status()));
+  if (map->free_cells().size() < 2) {
+    return ToGrpc(absl::InvalidArgumentError(
+        absl::StrCat("domain.map_text has ", map->free_cells().size(),
+                     " free cell(s); a task needs a goal and a start cell, so at least 2")));
+  }
   pb::Domain domain;
   domain.set_name(DomainName(request->domain_id()));
   domain.set_map_text(map->ToText());
@@ -107,12 +128,15 @@ grpc::Status PolicyReuseService::ListDomains(grpc::ServerContext* context,
   if (auto s = Admit(context); !s.ok()) return s;
   auto size = PageSize(request->page_size());
   if (!size.ok()) return ToGrpc(size.status());
-  auto after = DecodePageToken(request->page_token());
+  auto after = DecodePageToken("domains", "", request->page_token());
   if (!after.ok()) return ToGrpc(after.status());
-  auto page = store_.ListDomains(*size, *after);
+  auto page = FetchBoundedPage<pb::Domain>(
+      *size, *after, PageBudget(), kDomainChunk,
+      [&](int n, const std::string& from) { return store_.ListDomains(n, from); },
+      [](const pb::Domain& d) { return IdOf(d.name()); });
   if (!page.ok()) return ToGrpc(page.status());
   for (auto& d : page->items) *response->add_domains() = std::move(d);
-  response->set_next_page_token(EncodePageToken(page->next_key));
+  response->set_next_page_token(EncodePageToken("domains", "", page->next_key));
   return grpc::Status::OK;
 }
 
@@ -183,6 +207,10 @@ grpc::Status PolicyReuseService::GetPolicy(grpc::ServerContext* context,
   if (auto s = Admit(context); !s.ok()) return s;
   auto id = ParsePolicyName("name", request->name());
   if (!id.ok()) return ToGrpc(id.status());
+  if (!pb::PolicyView_IsValid(request->view())) {
+    return ToGrpc(absl::InvalidArgumentError(absl::StrCat(
+        "view is ", request->view(), "; expected POLICY_VIEW_UNSPECIFIED, BASIC or FULL")));
+  }
   auto policy = store_.GetPolicy(*id);
   if (!policy.ok()) return ToGrpc(policy.status());
   if (request->view() == pb::FULL) {
@@ -207,8 +235,6 @@ grpc::Status PolicyReuseService::ListPolicies(grpc::ServerContext* context,
   if (auto s = Admit(context); !s.ok()) return s;
   auto size = PageSize(request->page_size());
   if (!size.ok()) return ToGrpc(size.status());
-  auto after = DecodePageToken(request->page_token());
-  if (!after.ok()) return ToGrpc(after.status());
   PolicyFilter filter;
   if (!request->domain().empty()) {
     auto id = ParseDomainName("domain", request->domain());
@@ -216,14 +242,28 @@ grpc::Status PolicyReuseService::ListPolicies(grpc::ServerContext* context,
     filter.domain_id = *id;
   }
   if (request->has_task() && request->task().goals_size() > 0) {
+    if (auto s = CheckGoalCount("task", request->task(), options_.job_limits.max_goals); !s.ok())
+      return ToGrpc(s);
     filter.goals_key = GoalsKey(request->task());
   }
   if (auto s = ValidateLabels("labels", request->labels()); !s.ok()) return ToGrpc(s);
   filter.labels.insert(request->labels().begin(), request->labels().end());
-  auto page = store_.ListPolicies(filter, *size, *after);
+  // The token is bound to the filter: domain, goal set and labels (sorted,
+  // by the map), each length-prefixed so no two filters share a text.
+  std::string filter_text;
+  for (const std::string* part : {&filter.domain_id, &filter.goals_key})
+    absl::StrAppend(&filter_text, part->size(), ":", *part);
+  for (const auto& [k, v] : filter.labels)
+    absl::StrAppend(&filter_text, k.size(), ":", k, v.size(), ":", v);
+  auto after = DecodePageToken("policies", filter_text, request->page_token());
+  if (!after.ok()) return ToGrpc(after.status());
+  auto page = FetchBoundedPage<pb::Policy>(
+      *size, *after, PageBudget(), kItemChunk,
+      [&](int n, const std::string& from) { return store_.ListPolicies(filter, n, from); },
+      [](const pb::Policy& p) { return IdOf(p.name()); });
   if (!page.ok()) return ToGrpc(page.status());
   for (auto& p : page->items) *response->add_policies() = std::move(p);
-  response->set_next_page_token(EncodePageToken(page->next_key));
+  response->set_next_page_token(EncodePageToken("policies", filter_text, page->next_key));
   return grpc::Status::OK;
 }
 
@@ -256,7 +296,12 @@ grpc::Status PolicyReuseService::ExportPolicy(
     if (!q.ok()) return ToGrpc(absl::DataLossError(q.status().message()));
     data = EncodeQTableJson(*q);
   }
-  constexpr size_t kChunk = size_t{64} * 1024;
+  // Chunks of 64 KiB, or less when --max_message_bytes is smaller: the
+  // first message also carries the metadata, and every message some framing.
+  const size_t limit = static_cast<size_t>(std::max(options_.max_message_bytes, 1));
+  const size_t overhead = policy->ByteSizeLong() + 64;
+  const size_t kChunk = std::max<size_t>(
+      std::min<size_t>(size_t{64} << 10, limit > overhead ? limit - overhead : 0), 256);
   size_t offset = 0;
   do {
     pb::ExportPolicyResponse chunk;
@@ -279,7 +324,7 @@ grpc::Status PolicyReuseService::SubmitTask(grpc::ServerContext* context,
   if (request->request_id().size() > 128) {
     return ToGrpc(absl::InvalidArgumentError("request_id is longer than 128 bytes"));
   }
-  auto spec = NormalizeJobSpec(request->spec(), store_);
+  auto spec = NormalizeJobSpec(request->spec(), store_, options_.job_limits);
   if (!spec.ok()) return ToGrpc(spec.status());
   auto job = scheduler_.Submit(*spec, request->request_id());
   if (!job.ok()) return ToGrpc(job.status());
@@ -304,15 +349,19 @@ grpc::Status PolicyReuseService::ListJobs(grpc::ServerContext* context,
   if (auto s = Admit(context); !s.ok()) return s;
   auto size = PageSize(request->page_size());
   if (!size.ok()) return ToGrpc(size.status());
-  auto after = DecodePageToken(request->page_token());
-  if (!after.ok()) return ToGrpc(after.status());
   if (!pb::JobState_IsValid(request->state())) {
     return ToGrpc(absl::InvalidArgumentError("state is not a known JobState"));
   }
-  auto page = store_.ListJobs(request->state(), *size, *after);
+  const std::string filter_text = absl::StrCat(request->state());
+  auto after = DecodePageToken("jobs", filter_text, request->page_token());
+  if (!after.ok()) return ToGrpc(after.status());
+  auto page = FetchBoundedPage<pb::Job>(
+      *size, *after, PageBudget(), kItemChunk,
+      [&](int n, const std::string& from) { return store_.ListJobs(request->state(), n, from); },
+      [](const pb::Job& j) { return IdOf(j.name()); });
   if (!page.ok()) return ToGrpc(page.status());
   for (auto& j : page->items) *response->add_jobs() = std::move(j);
-  response->set_next_page_token(EncodePageToken(page->next_key));
+  response->set_next_page_token(EncodePageToken("jobs", filter_text, page->next_key));
   return grpc::Status::OK;
 }
 
@@ -323,6 +372,9 @@ grpc::Status PolicyReuseService::CancelJob(grpc::ServerContext* context,
   if (!id.ok()) return ToGrpc(id.status());
   auto job = scheduler_.Cancel(*id);
   if (!job.ok()) return ToGrpc(job.status());
+  // A queued job ends here without ever having a live stream: wake its
+  // watchers, which wait for one, so they see the end at once.
+  streams_.Wake(*id);
   *response = *std::move(job);
   return grpc::Status::OK;
 }
@@ -347,6 +399,8 @@ grpc::Status PolicyReuseService::WatchJob(grpc::ServerContext* context,
         "after_sequence is ", request->after_sequence(), "; it must not be negative")));
   }
   if (auto job = store_.GetJob(*id); !job.ok()) return ToGrpc(job.status());
+  WatcherLimits::Slot slot;
+  if (auto s = watchers_.Acquire(*id, &slot); !s.ok()) return ToGrpc(s);
   int64_t after = request->after_sequence();
   bool first_message = true;
   // Sends a batch, letting gRPC coalesce all but its last event into one
@@ -370,7 +424,9 @@ grpc::Status PolicyReuseService::WatchJob(grpc::ServerContext* context,
           absl::StrCat("the server is shutting down; resume with after_sequence=", after));
     }
     if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "watch cancelled");
-    std::vector<pb::JobEvent> events;
+    // Taken before looking, so that a stream created after the look still
+    // ends the wait below.
+    const uint64_t generation = streams_.Generation();
     if (std::shared_ptr<JobStream> live = streams_.Find(*id)) {
       JobStream::Batch batch = live->Next(after, kEventBatch, absl::Milliseconds(200));
       // A finished stream's events are all in the store, as are those that
@@ -388,7 +444,13 @@ grpc::Status PolicyReuseService::WatchJob(grpc::ServerContext* context,
     auto job = store_.GetJob(*id);
     if (!job.ok()) return ToGrpc(job.status());
     if (IsTerminal(job->state()) && job->last_sequence() <= after) return grpc::Status::OK;
-    if (stored->empty() && !streams_.Find(*id)) absl::SleepFor(absl::Milliseconds(50));
+    // Nothing new in the store and no live stream: the job has not started
+    // (or is between a crash's re-queue and its resumption). Sleep until
+    // its stream appears, instead of polling the store (1000 idle
+    // watchers polling every 50 ms cost most of a core).
+    if (stored->empty() && !streams_.Find(*id) && !shutting_down_.load()) {
+      streams_.WaitFor(*id, generation, kIdleWatchRecheck);
+    }
   }
 }
 

@@ -7,29 +7,49 @@
 #include <string>
 
 #include "policyreuse/v1/policy_reuse.grpc.pb.h"
+#include "server/auth.h"
 #include "server/job_stream.h"
 #include "server/scheduler.h"
 #include "server/store.h"
+#include "server/validation.h"
+#include "server/watcher_limits.h"
 
 namespace policy_reuse::server {
 
+// The largest list page the server sends by default: what grpcurl and most
+// gRPC clients accept (4 MiB), less room for the message's framing.
+inline constexpr size_t kDefaultPageBudgetBytes = (size_t{4} << 20) - (size_t{64} << 10);
+
 struct ServiceOptions {
-  // When set, every call must carry `authorization: Bearer <token>`.
-  std::string auth_token;
+  // When set and enabled, every call must carry a valid bearer token. Not
+  // owned; must outlive the service.
+  const Authenticator* auth = nullptr;
   // GetPolicy refuses the FULL view above this many Q values (use
   // ExportPolicy, which streams).
   int max_inline_values = 262144;
+  // The server's --max_message_bytes. ExportPolicy's chunks and list pages
+  // stay below it (and pages below kDefaultPageBudgetBytes too, so that a
+  // client with gRPC's default 4 MiB limit can read them).
+  int max_message_bytes = 16 << 20;
+  int max_watchers_per_job = kDefaultMaxWatchersPerJob;
+  int max_watchers = kDefaultMaxWatchers;
+  JobLimits job_limits;
 };
 
 class PolicyReuseService final : public pb::PolicyReuse::Service {
  public:
   PolicyReuseService(Store& store, Scheduler& scheduler, StreamRegistry& streams,
                      ServiceOptions options)
-      : store_(store), scheduler_(scheduler), streams_(streams), options_(std::move(options)) {}
+      : store_(store),
+        scheduler_(scheduler),
+        streams_(streams),
+        options_(std::move(options)),
+        watchers_(options_.max_watchers_per_job, options_.max_watchers) {}
 
   // Open WatchJob streams end with UNAVAILABLE (telling the client where to
-  // resume) and new calls are refused.
-  void BeginShutdown() { shutting_down_ = true; }
+  // resume), at once also when they wait for a queued job, and new calls
+  // are refused.
+  void BeginShutdown();
 
   grpc::Status CreateDomain(grpc::ServerContext*, const pb::CreateDomainRequest*,
                             pb::Domain*) override;
@@ -62,11 +82,14 @@ class PolicyReuseService final : public pb::PolicyReuse::Service {
  private:
   // OK when the call may proceed: authorized and not shutting down.
   grpc::Status Admit(grpc::ServerContext* context) const;
+  // Bytes a list page may hold.
+  size_t PageBudget() const;
 
   Store& store_;
   Scheduler& scheduler_;
   StreamRegistry& streams_;
   const ServiceOptions options_;
+  WatcherLimits watchers_;
   std::atomic<bool> shutting_down_{false};
 };
 

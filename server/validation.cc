@@ -6,6 +6,7 @@
 #include "absl/random/random.h"
 #include "absl/strings/str_cat.h"
 #include "server/names.h"
+#include "server/quote.h"
 
 namespace policy_reuse::server {
 namespace {
@@ -101,9 +102,24 @@ absl::Status ResolveTrials(pb::JobSpec& spec, int num_candidates) {
 
 }  // namespace
 
+int64_t EstimateJobMemoryBytes(int num_candidates, int num_states) {
+  const int64_t table = int64_t{num_states} * kNumActions * static_cast<int64_t>(sizeof(double));
+  return (int64_t{num_candidates} + 4) * table;
+}
+
+absl::Status CheckGoalCount(absl::string_view field, const pb::Task& task, int max_goals) {
+  if (task.goals_size() > max_goals) {
+    return Invalid(absl::StrCat(field, ".goals"),
+                   absl::StrCat("has ", task.goals_size(), " goals; at most ", max_goals,
+                                " are allowed (prserver --max_goals)"));
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<Task> TaskFromProto(absl::string_view field, const pb::Task& task,
-                                   const GridMap& map) {
+                                   const GridMap& map, int max_goals) {
   if (task.goals().empty()) return Invalid(absl::StrCat(field, ".goals"), "must not be empty");
+  if (auto s = CheckGoalCount(field, task, max_goals); !s.ok()) return s;
   if (task.goals_size() > map.num_cells()) {
     return Invalid(absl::StrCat(field, ".goals"), "has more goals than the map has cells");
   }
@@ -127,11 +143,11 @@ absl::Status ValidateLabels(absl::string_view field,
            ((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.');
     }
     if (!ok) {
-      return Invalid(field, absl::StrCat("has key '", key,
-                                         "'; keys are 1-63 characters of a-z, 0-9, '_', '-', '.'"));
+      return Invalid(field, absl::StrCat("has key ", Quote(key),
+                                         "; keys are 1-63 characters of a-z, 0-9, '_', '-', '.'"));
     }
     if (value.size() > 255) {
-      return Invalid(field, absl::StrCat("value of '", key, "' is longer than 255 bytes"));
+      return Invalid(field, absl::StrCat("value of ", Quote(key), " is longer than 255 bytes"));
     }
   }
   return absl::OkStatus();
@@ -160,16 +176,23 @@ absl::StatusOr<QTable> QTableFromProto(absl::string_view field, const pb::QTable
   return q;
 }
 
-absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store) {
+absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store,
+                                             const JobLimits& limits) {
+  // Before anything that costs per goal, the copy of the spec included.
+  if (auto s = CheckGoalCount("spec.task", in.task(), limits.max_goals); !s.ok()) return s;
   pb::JobSpec spec = in;
   auto domain_id = ParseDomainName("spec.domain", spec.domain());
   if (!domain_id.ok()) return domain_id.status();
   auto domain = store.GetDomain(*domain_id);
-  if (!domain.ok()) return domain.status();
+  if (!domain.ok()) {
+    return absl::Status(domain.status().code(),
+                        absl::StrCat("spec.domain: ", domain.status().message()));
+  }
   auto map = GridMap::Parse(domain->map_text());
   if (!map.ok())
     return absl::DataLossError(absl::StrCat("stored map of ", spec.domain(), " is invalid"));
-  if (auto task = TaskFromProto("spec.task", spec.task(), *map); !task.ok()) return task.status();
+  if (auto task = TaskFromProto("spec.task", spec.task(), *map, limits.max_goals); !task.ok())
+    return task.status();
 
   if (spec.from_scratch() && spec.candidate_policies_size() > 0) {
     return Invalid("spec.candidate_policies", "must be empty when spec.from_scratch is set");
@@ -203,6 +226,14 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
     if (ids->empty()) spec.set_from_scratch(true);
   }
   if (auto s = ResolveTrials(spec, spec.candidate_policies_size()); !s.ok()) return s;
+  const int64_t memory = EstimateJobMemoryBytes(spec.candidate_policies_size(), map->num_cells());
+  if (memory > limits.max_job_memory_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "the job would need about ", memory >> 20, " MiB (", spec.candidate_policies_size(),
+        " candidate tables of ", map->num_cells(), " states, plus the learned one); the limit is ",
+        limits.max_job_memory_bytes >> 20,
+        " MiB (prserver --max_job_memory_bytes): name fewer spec.candidate_policies"));
+  }
 
   if (!spec.has_alpha()) spec.mutable_alpha()->set_value(0.05);
   if (!spec.has_gamma()) spec.mutable_gamma()->set_value(0.95);

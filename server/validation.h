@@ -23,9 +23,36 @@ inline constexpr int kMaxJobHorizon = 10'000;
 inline constexpr int kMaxJobCandidates = 1000;
 inline constexpr int kMaxLabels = 64;
 
-// The task's goals as core cells, checked against `map`.
+// Defaults of the limits prserver's flags can change (the flags take their
+// defaults from here, so there is one source for each).
+//
+// Goal cells per task (--max_goals). Each goal costs validation, storage in
+// every event-free copy of the spec and a line in every list page; no use
+// of the paper's tasks needs more than a handful.
+inline constexpr int kDefaultMaxGoals = 10'000;
+// Estimated peak memory of one job (--max_job_memory_bytes); see
+// EstimateJobMemoryBytes().
+inline constexpr int64_t kDefaultMaxJobMemoryBytes = int64_t{1} << 30;
+
+struct JobLimits {
+  int max_goals = kDefaultMaxGoals;
+  int64_t max_job_memory_bytes = kDefaultMaxJobMemoryBytes;
+};
+
+// A job's peak memory: every candidate's Q table is held decoded while it
+// runs, plus the table being learned and the encoded copies made when the
+// result is stored (about four tables more, measured: 40 candidates on a
+// 512x512 domain peak at 364 MiB, this says 352 MiB).
+int64_t EstimateJobMemoryBytes(int num_candidates, int num_states);
+
+// The task's goals as core cells, checked against `map`: at most
+// `max_goals` of them (checked first, before any per-goal work), each in
+// bounds, free and listed once, leaving a free cell to start from.
 absl::StatusOr<Task> TaskFromProto(absl::string_view field, const pb::Task& task,
-                                   const GridMap& map);
+                                   const GridMap& map, int max_goals = kDefaultMaxGoals);
+
+// INVALID_ARGUMENT when `task` has more than `max_goals` goals.
+absl::Status CheckGoalCount(absl::string_view field, const pb::Task& task, int max_goals);
 
 // Label keys: 1-63 of [a-z0-9_.-]; values at most 255 bytes.
 absl::Status ValidateLabels(absl::string_view field,
@@ -39,7 +66,10 @@ absl::StatusOr<QTable> QTableFromProto(absl::string_view field, const pb::QTable
 // learning parameters, the seed (drawn at random when unset), and the
 // candidates (every policy of the domain when none are named; none, with
 // from_scratch set, when the library has no policy for the domain).
-absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& spec, Store& store);
+// RESOURCE_EXHAUSTED when the job's estimated memory exceeds
+// limits.max_job_memory_bytes.
+absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& spec, Store& store,
+                                             const JobLimits& limits = {});
 
 }  // namespace policy_reuse::server
 

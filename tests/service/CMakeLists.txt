@@ -3,9 +3,14 @@
 add_executable(pr_service_tests
   cancel_test.cc
   flow_test.cc
+  grpcurl_test.cc
+  limits_test.cc
   protocol_test.cc
+  reflection_client.cc
   restart_test.cc
+  security_test.cc
   server_process.cc
+  strictness_test.cc
   test_util.cc
   validation_test.cc
   watch_test.cc
@@ -14,3 +19,12 @@ target_link_libraries(pr_service_tests PRIVATE pr_core pr_proto GTest::gtest_mai
 target_compile_definitions(pr_service_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>")
 add_dependencies(pr_service_tests prserver)
 gtest_discover_tests(pr_service_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS service)
+
+# In-process tests of the server library's parts that a client cannot see.
+add_executable(pr_server_unit_tests
+  server_process.cc
+  store_options_test.cc
+)
+target_link_libraries(pr_server_unit_tests PRIVATE pr_server GTest::gtest_main)
+target_compile_definitions(pr_server_unit_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>")
+gtest_discover_tests(pr_server_unit_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
