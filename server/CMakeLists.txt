@@ -1,6 +1,7 @@
 # The service: adapts the learning core to gRPC and SQLite.
 add_library(pr_server
   auth.cc
+  call_tracker.cc
   events.cc
   health_service.cc
   job_runner.cc

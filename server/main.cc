@@ -24,6 +24,7 @@
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/health_check_service_interface.h"
 #include "server/auth.h"
+#include "server/call_tracker.h"
 #include "server/health_service.h"
 #include "server/job_stream.h"
 #include "server/log.h"
@@ -206,6 +207,9 @@ int main(int argc, char** argv) {
   builder.RegisterService(&reflection_v1alpha);
   std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> interceptors;
   interceptors.push_back(std::make_unique<ParseErrorInterceptorFactory>());
+  auto tracker = std::make_unique<CallTracker>();
+  CallTracker* const calls = tracker.get();  // Owned by the server from here on.
+  interceptors.push_back(std::move(tracker));
   builder.experimental().SetInterceptorCreators(std::move(interceptors));
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {
@@ -234,8 +238,14 @@ int main(int argc, char** argv) {
   health.Shutdown();
   service.BeginShutdown();
   scheduler.Shutdown();
-  server->Shutdown(std::chrono::system_clock::now() +
-                   std::chrono::seconds(absl::GetFlag(FLAGS_shutdown_grace_seconds)));
+  // Open calls get the grace period to finish; then Shutdown with a
+  // deadline of now cancels what is left and closes idle connections at
+  // once (see call_tracker.h for why not Shutdown(now + grace)).
+  if (!calls->WaitUntilIdle(absl::Now() +
+                            absl::Seconds(absl::GetFlag(FLAGS_shutdown_grace_seconds)))) {
+    LogWarning("calls still open after --shutdown_grace_seconds; cancelling them");
+  }
+  server->Shutdown(std::chrono::system_clock::now());
   LogInfo("stopped");
   return 0;
 }
