@@ -18,17 +18,24 @@ set_target_properties(pr_checkpoint_proto PROPERTIES CXX_CLANG_TIDY "")
 target_compile_options(pr_checkpoint_proto PRIVATE -w)
 
 add_library(pr_server
+  auth.cc
+  call_tracker.cc
   events.cc
   job_lifecycle.cc
+  health_service.cc
   job_runner.cc
   job_stream.cc
   log.cc
   names.cc
+  parse_error_interceptor.cc
+  quote.cc
+  reflection_service.cc
   scheduler.cc
   service.cc
   sqlite.cc
   store.cc
   validation.cc
+  watcher_limits.cc
 )
 target_include_directories(pr_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pr_server
@@ -38,5 +45,6 @@ target_link_libraries(pr_server
 )
 
 add_executable(prserver main.cc)
-target_link_libraries(prserver PRIVATE pr_server grpc++_reflection absl::flags absl::flags_parse
+# Not grpc++_reflection: prserver serves its own (server/reflection_service.h).
+target_link_libraries(prserver PRIVATE pr_server absl::flags absl::flags_parse
                                        absl::flags_usage)
