@@ -20,13 +20,15 @@ targets=("$@")
 
 bash deploy/setup.sh
 
-dir=build-fuzz
+# FUZZ_BUILD_DIR=build-asan reuses the tree deploy/sanitize.sh asan built
+# (same flags, and it has the fuzz targets), as CI does.
+dir=${FUZZ_BUILD_DIR:-build-fuzz}
 if [[ ! -f $dir/build.ninja ]]; then
   # The libraries get coverage instrumentation (fuzzer-no-link) and the
   # sanitizers; only the fuzz targets link libFuzzer's main.
   flags="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
   cmake -S . -B "$dir" -G Ninja \
-    -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
+    -DCMAKE_CXX_COMPILER=clang++-14 \
     -DCMAKE_BUILD_TYPE=Fuzz \
     -DCMAKE_CXX_FLAGS_FUZZ="-O1 -g $flags" \
     -DCMAKE_EXE_LINKER_FLAGS_FUZZ="$flags" \

@@ -22,11 +22,16 @@ shift || true
 case $kind in
   asan)
     dir=build-asan
-    flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+    # fuzzer-no-link: the same tree also builds the fuzz targets
+    # (PR_BUILD_FUZZ), so CI compiles the project with clang once, not twice;
+    # `FUZZ_BUILD_DIR=build-asan deploy/fuzz.sh` runs them from here.
+    flags="-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=all -fno-omit-frame-pointer"
+    fuzz=ON
     ;;
   tsan)
     dir=build-tsan
     flags="-fsanitize=thread -fno-omit-frame-pointer"
+    fuzz=OFF
     ;;
   *)
     echo "usage: deploy/sanitize.sh asan|tsan [ctest args...]" >&2
@@ -43,18 +48,21 @@ bash deploy/setup.sh
 export ASAN_OPTIONS="halt_on_error=1:abort_on_error=0:detect_leaks=1:detect_stack_use_after_return=1:strict_init_order=1:check_initialization_order=1:print_summary=1"
 export LSAN_OPTIONS="suppressions=$root/deploy/sanitizers/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:report_error_type=1"
+# Servers started by the service tests get SIGTERM at each test's end (not
+# SIGKILL), so their exit-time leak check runs (tests/service/server_process.cc).
+export PR_TEST_STOP_SERVER=graceful
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:report_signal_unsafe=0:suppressions=$root/deploy/sanitizers/tsan.supp:print_suppressions=0"
 
 if [[ ! -f $dir/build.ninja ]]; then
   # -O1: a sanitized run is several times slower than Release already; -O1
   # keeps it bearable while keeping stacks readable. No NDEBUG: asserts on.
   cmake -S . -B "$dir" -G Ninja \
-    -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
+    -DCMAKE_CXX_COMPILER=clang++-14 \
     -DCMAKE_BUILD_TYPE=Sanitize \
     -DCMAKE_CXX_FLAGS_SANITIZE="-O1 -g $flags" \
     -DCMAKE_EXE_LINKER_FLAGS_SANITIZE="$flags" \
     -DCMAKE_SHARED_LINKER_FLAGS_SANITIZE="$flags" \
-    -DPR_SANITIZER="$kind" \
+    -DPR_SANITIZER="$kind" -DPR_BUILD_FUZZ=$fuzz \
     -DPR_BUILD_BENCH=OFF
 fi
 ninja -C "$dir" -j"${BUILD_JOBS:-2}"

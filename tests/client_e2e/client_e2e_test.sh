@@ -36,10 +36,14 @@ start_server() {
   export PRSERVER_ADDRESS=127.0.0.1:$PORT
 }
 
+# A clean stop exits 0; anything else (a crash, a sanitizer report in a
+# sanitized build) fails the test.
 stop_server() {
   kill -TERM "$SERVER_PID"
   wait "$SERVER_PID" 2>/dev/null
+  local rc=$?
   SERVER_PID=
+  if [[ $rc -eq 0 ]]; then pass; else fail "prserver exited with status $rc on SIGTERM"; fi
 }
 
 # run NAME EXPECTED_RC ARGS...: runs prclient, keeps stdout in $OUT and
@@ -224,8 +228,14 @@ for _ in $(seq 100); do
   sleep 0.1
 done
 BEFORE=$(wc -l <"$WORK/restart.out")
-sleep 2
-AFTER=$(wc -l <"$WORK/restart.out")
+# The watcher may still be in its reconnect backoff, and the resumed job
+# first regenerates the events it already stored: wait for new ones (up to
+# 30 s, for slow sanitized builds) rather than a fixed time.
+for _ in $(seq 150); do
+  AFTER=$(wc -l <"$WORK/restart.out")
+  [[ $AFTER -gt $BEFORE ]] && break
+  sleep 0.2
+done
 if [[ $AFTER -gt $BEFORE ]]; then pass; else fail "no events after the restart"; fi
 run "restart cancel" 0 jobs cancel "$RJOB"
 wait $WATCHER
@@ -241,5 +251,6 @@ else
 fi
 has "restart ends" "$(tail -1 "$WORK/restart.out")" '"stateChange":{"state":"CANCELLED"'
 
+stop_server
 echo "client_e2e: $PASSED passed, $FAILED failed"
 [[ $FAILED -eq 0 ]]

@@ -70,7 +70,8 @@ TEST_F(ProtocolTest, ReflectionListsTheService) {
   EXPECT_NE(bytes.find("policyreuse.v1.PolicyReuse"), std::string::npos);
   EXPECT_NE(bytes.find("grpc.health.v1.Health"), std::string::npos);
   context.TryCancel();
-  call->Finish(new grpc::Status, reinterpret_cast<void*>(4));
+  grpc::Status status;  // Filled in before tag 4 comes back below.
+  call->Finish(&status, reinterpret_cast<void*>(4));
   while (cq.Next(&tag, &ok) && tag != reinterpret_cast<void*>(4)) {
   }
   cq.Shutdown();

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <string>
 #include <thread>
 
 #include "gtest/gtest.h"
@@ -24,8 +25,52 @@ TempDir::~TempDir() {
   std::filesystem::remove_all(path_, ec);
 }
 
+namespace {
+
+std::string DescribeStatus(int status) {
+  if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return "was killed by signal " + std::to_string(WTERMSIG(status));
+  return "ended with wait status " + std::to_string(status);
+}
+
+// deploy/sanitize.sh sets PR_TEST_STOP_SERVER=graceful: then every server
+// is stopped with SIGTERM at the end of its test, so that LeakSanitizer's
+// exit-time check runs in it too and a report there fails the test.
+bool StopGracefullyAtEnd() {
+  const char* how = std::getenv("PR_TEST_STOP_SERVER");
+  return how != nullptr && std::string(how) == "graceful";
+}
+
+}  // namespace
+
 ServerProcess::~ServerProcess() {
-  if (pid_ > 0) Kill();
+  if (pid_ <= 0) return;
+  // A server that ended by itself (a crash, or a sanitizer report, which
+  // exits non-zero at once) fails the test, whatever the RPCs saw.
+  int status = 0;
+  if (waitpid(pid_, &status, WNOHANG) == pid_) {
+    pid_ = -1;
+    ADD_FAILURE() << "prserver " << DescribeStatus(status) << " before the test ended";
+    return;
+  }
+  if (!StopGracefullyAtEnd()) {
+    Kill();
+    return;
+  }
+  channel_.reset();  // An idle connection would hold up the graceful stop.
+  kill(pid_, SIGTERM);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (waitpid(pid_, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      ADD_FAILURE() << "prserver did not stop within 60 s of SIGTERM";
+      Kill();
+      return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  pid_ = -1;
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << "prserver " << DescribeStatus(status) << " on SIGTERM at the end of the test";
 }
 
 void ServerProcess::Start() {
