@@ -45,8 +45,13 @@ absl::StatusOr<std::string> ParsePolicyName(absl::string_view field, absl::strin
 
 absl::StatusOr<int64_t> ParseJobName(absl::string_view field, absl::string_view name) {
   if (name.empty()) return absl::InvalidArgumentError(absl::StrCat(field, " is required"));
+  // Only the canonical decimal form, as JobName writes it: SimpleAtoi alone
+  // also takes "+1", " 1" and "0001", which would give one job many names.
+  const absl::string_view digits = absl::StartsWith(name, "jobs/") ? name.substr(5) : "";
+  bool canonical = !digits.empty() && digits.size() <= 18 && digits[0] != '0';
+  for (const char c : digits) canonical = canonical && c >= '0' && c <= '9';
   int64_t id = 0;
-  if (!absl::StartsWith(name, "jobs/") || !absl::SimpleAtoi(name.substr(5), &id) || id <= 0) {
+  if (!canonical || !absl::SimpleAtoi(digits, &id) || id <= 0) {
     return absl::InvalidArgumentError(
         absl::StrCat(field, " is '", name, "'; expected 'jobs/{number}'"));
   }

@@ -1,0 +1,4 @@
+
+
+domains/office
+jreq-1

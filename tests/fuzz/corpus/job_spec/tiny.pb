@@ -1,0 +1,4 @@
+
+'
+domains/tiny
+policies/tiny-a
