@@ -11,6 +11,7 @@ add_executable(pr_service_tests
   reflection_client.cc
   restart_test.cc
   security_test.cc
+  slow_reuse_test.cc
   soak_test.cc
   server_process.cc
   strictness_test.cc
@@ -24,11 +25,15 @@ target_compile_definitions(pr_service_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE
 add_dependencies(pr_service_tests prserver)
 gtest_discover_tests(pr_service_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS service)
 
-# In-process tests of the server library's parts that a client cannot see.
+# In-process tests of the server library's parts that a client cannot see
+# (store options, the job lifecycle on real SQLite files, names), and
+# regression tests for what the fuzzers found.
 add_executable(pr_server_unit_tests
+  names_test.cc
   server_process.cc
+  store_lifecycle_test.cc
   store_options_test.cc
 )
-target_link_libraries(pr_server_unit_tests PRIVATE pr_server GTest::gtest_main)
+target_link_libraries(pr_server_unit_tests PRIVATE pr_server GTest::gtest_main GTest::gmock)
 target_compile_definitions(pr_server_unit_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>")
 gtest_discover_tests(pr_server_unit_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
