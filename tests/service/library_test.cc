@@ -24,16 +24,8 @@ grpc::Status TrySubmit(pb::PolicyReuse::Stub& stub, const pb::JobSpec& spec, pb:
 }
 
 grpc::Status TryImport(pb::PolicyReuse::Stub& stub, const std::string& id, const QTable& q) {
-  pb::ImportPolicyRequest request;
-  request.set_policy_id(id);
-  pb::Policy* p = request.mutable_policy();
-  p->set_domain("domains/office");
-  *p->mutable_task() = TaskAt(3, 3);
-  p->mutable_q_table()->set_num_states(q.num_states());
-  for (double v : q.values()) p->mutable_q_table()->add_values(v);
-  grpc::ClientContext context;
   pb::Policy response;
-  return stub.ImportPolicy(&context, request, &response);
+  return TryImportOffice(stub, id, 3, 3, q, &response);
 }
 
 std::string Export(pb::PolicyReuse::Stub& stub, const std::string& name, pb::Policy* meta) {

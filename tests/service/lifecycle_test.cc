@@ -227,16 +227,7 @@ TEST_F(LifecycleTest, LongJobFinishesAcrossRepeatedCrashesFromItsCheckpoints) {
   const pb::Job clean = WaitForState(*stub, again.name(), pb::SUCCEEDED);
   EXPECT_EQ(clean.result().average_gain(), done.result().average_gain());
   EXPECT_EQ(clean.result().test_gain(), done.result().test_gain());
-  const auto values = [&](const std::string& name) {
-    grpc::ClientContext context;
-    pb::GetPolicyRequest request;
-    request.set_name(name);
-    request.set_view(pb::FULL);
-    pb::Policy p;
-    EXPECT_TRUE(stub->GetPolicy(&context, request, &p).ok());
-    return std::vector<double>(p.q_table().values().begin(), p.q_table().values().end());
-  };
-  EXPECT_EQ(values("policies/crashed"), values("policies/uninterrupted"));
+  EXPECT_EQ(PolicyValues(*stub, "policies/crashed"), PolicyValues(*stub, "policies/uninterrupted"));
   // And every trial event is the same, trial for trial.
   const WatchResult reference = Watch(*stub, again.name());
   std::vector<double> crashed_gains, clean_gains;

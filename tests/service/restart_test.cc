@@ -24,17 +24,6 @@ class RestartTest : public ServiceTest {
       EXPECT_EQ(*seen.rbegin(), trials);
     }
   }
-
-  // The learned Q table of a finished job.
-  std::vector<double> LearnedValues(const std::string& policy) {
-    grpc::ClientContext context;
-    pb::GetPolicyRequest request;
-    request.set_name(policy);
-    request.set_view(pb::FULL);
-    pb::Policy p;
-    EXPECT_TRUE(stub_->GetPolicy(&context, request, &p).ok());
-    return {p.q_table().values().begin(), p.q_table().values().end()};
-  }
 };
 
 TEST_F(RestartTest, RunningAndQueuedJobsFinishAfterGracefulRestart) {
@@ -82,7 +71,7 @@ TEST_F(RestartTest, RunningAndQueuedJobsFinishAfterGracefulRestart) {
   long_spec.set_policy_id("long-again");
   const pb::Job again = Submit(*stub_, long_spec);
   WaitForState(*stub_, again.name(), pb::SUCCEEDED);
-  EXPECT_EQ(LearnedValues("policies/long"), LearnedValues("policies/long-again"));
+  EXPECT_EQ(PolicyValues(*stub_, "policies/long"), PolicyValues(*stub_, "policies/long-again"));
 }
 
 TEST_F(RestartTest, RunningJobSurvivesACrash) {

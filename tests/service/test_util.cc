@@ -41,8 +41,8 @@ const QTable& ConvergedOfficePolicy(int i) {
   return it->second;
 }
 
-pb::Policy ImportOffice(pb::PolicyReuse::Stub& stub, const std::string& id, int x, int y,
-                        const QTable& q) {
+grpc::Status TryImportOffice(pb::PolicyReuse::Stub& stub, const std::string& id, int x, int y,
+                             const QTable& q, pb::Policy* response) {
   pb::ImportPolicyRequest request;
   request.set_policy_id(id);
   pb::Policy* p = request.mutable_policy();
@@ -51,10 +51,26 @@ pb::Policy ImportOffice(pb::PolicyReuse::Stub& stub, const std::string& id, int 
   p->mutable_q_table()->set_num_states(q.num_states());
   for (double v : q.values()) p->mutable_q_table()->add_values(v);
   grpc::ClientContext context;
+  return stub.ImportPolicy(&context, request, response);
+}
+
+pb::Policy ImportOffice(pb::PolicyReuse::Stub& stub, const std::string& id, int x, int y,
+                        const QTable& q) {
   pb::Policy response;
-  grpc::Status s = stub.ImportPolicy(&context, request, &response);
+  grpc::Status s = TryImportOffice(stub, id, x, y, q, &response);
   EXPECT_TRUE(s.ok()) << s.error_message();
   return response;
+}
+
+std::vector<double> PolicyValues(pb::PolicyReuse::Stub& stub, const std::string& policy) {
+  grpc::ClientContext context;
+  pb::GetPolicyRequest request;
+  request.set_name(policy);
+  request.set_view(pb::FULL);
+  pb::Policy p;
+  const grpc::Status s = stub.GetPolicy(&context, request, &p);
+  EXPECT_TRUE(s.ok()) << policy << ": " << s.error_message();
+  return {p.q_table().values().begin(), p.q_table().values().end()};
 }
 
 void ImportOfficeLibrary(pb::PolicyReuse::Stub& stub) {

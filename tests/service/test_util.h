@@ -24,12 +24,18 @@ pb::JobSpec OfficeSpec(int x, int y, uint64_t seed = 7);
 // A converged Q table for office task Omega_i (cached per process).
 const QTable& ConvergedOfficePolicy(int i);
 
-// Imports `q` as policies/{id} for goal (x, y) of the office domain.
+// Imports `q` as policies/{id} for goal (x, y) of the office domain; the
+// Try form returns the status instead of expecting OK.
+grpc::Status TryImportOffice(pb::PolicyReuse::Stub& stub, const std::string& id, int x, int y,
+                             const QTable& q, pb::Policy* response);
 pb::Policy ImportOffice(pb::PolicyReuse::Stub& stub, const std::string& id, int x, int y,
                         const QTable& q);
 
 // Imports the converged policies of Omega_1..Omega_4 as omega1..omega4.
 void ImportOfficeLibrary(pb::PolicyReuse::Stub& stub);
+
+// The Q values of a policy (FULL view).
+std::vector<double> PolicyValues(pb::PolicyReuse::Stub& stub, const std::string& policy);
 
 pb::Job Submit(pb::PolicyReuse::Stub& stub, const pb::JobSpec& spec);
 
