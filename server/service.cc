@@ -14,7 +14,6 @@
 #include "server/job_runner.h"
 #include "server/names.h"
 #include "server/paging.h"
-#include "server/quote.h"
 #include "server/validation.h"
 
 namespace policy_reuse::server {

@@ -22,6 +22,7 @@ gtest_discover_tests(pr_service_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 12
 
 # In-process tests of the server library's parts that a client cannot see.
 add_executable(pr_server_unit_tests
+  auth_test.cc
   server_process.cc
   store_options_test.cc
 )

@@ -158,7 +158,7 @@ class TinyMessageTest : public ServiceTest {
 };
 
 TEST_F(TinyMessageTest, ExportChunksFollowTheMessageLimit) {
-  ASSERT_TRUE(CreateDomain(*stub_, "room", OpenMap(40, 40)).ok());  // 1600 states: 51 KB.
+  ASSERT_TRUE(CreateDomain(*stub_, "room", OpenMap(40, 40)).ok());  // 1600 states.
   pb::JobSpec spec;
   spec.set_domain("domains/room");
   *spec.mutable_task() = TaskAt(5, 5);
@@ -183,8 +183,9 @@ TEST_F(TinyMessageTest, ExportChunksFollowTheMessageLimit) {
     }
     const grpc::Status s = reader->Finish();
     ASSERT_TRUE(s.ok()) << s.error_message();
-    EXPECT_GT(bytes, 1600u * 32);
-    EXPECT_GT(chunks, 6);
+    // The table (about 30 KB in binary, more in JSON) needed several chunks.
+    EXPECT_GT(bytes, 3u * 8192);
+    EXPECT_GE(chunks, 4);
   }
 }
 
@@ -286,17 +287,18 @@ TEST_F(WatcherCapTest, WatchersAreCappedPerJobAndInTotal) {
 
 class IdleWatchersTest : public ServiceTest {
  protected:
-  IdleWatchersTest() : ServiceTest({"--workers=1", "--max_watchers_per_job=300"}) {}
+  IdleWatchersTest() : ServiceTest({"--workers=1"}) {}
 };
 
-// 200 watchers of a queued job wait without polling: the server's threads,
-// its one busy worker aside, use almost no CPU (polling every 50 ms, they
-// cost a good part of a core).
+// 100 watchers (the default cap per job) of a queued job wait without
+// polling: the server's threads, its one busy worker aside, use almost no
+// CPU (polling the store every 50 ms, they used 0.11 s of CPU in 3 s here;
+// waiting on the stream registry, 0.00 s).
 TEST_F(IdleWatchersTest, WatchersOfAQueuedJobCostNoCpu) {
   const pb::Job running = Submit(*stub_, SlowSpec());
   WaitForState(*stub_, running.name(), pb::RUNNING);
   const pb::Job queued = Submit(*stub_, SlowSpec());
-  constexpr int kWatchers = 200;
+  constexpr int kWatchers = 100;
   std::vector<std::unique_ptr<OpenWatch>> watches;
   for (int i = 0; i < kWatchers; ++i) {
     watches.push_back(std::make_unique<OpenWatch>());
@@ -306,7 +308,7 @@ TEST_F(IdleWatchersTest, WatchersOfAQueuedJobCostNoCpu) {
   const double before = CpuSecondsOfIdleThreads(server_.pid());
   std::this_thread::sleep_for(std::chrono::seconds(3));
   const double used = CpuSecondsOfIdleThreads(server_.pid()) - before;
-  EXPECT_LT(used, 0.3) << kWatchers << " idle watchers used " << used << " s of CPU in 3 s";
+  EXPECT_LT(used, 0.05) << kWatchers << " idle watchers used " << used << " s of CPU in 3 s";
 
   // And they still hear the end of the job at once when it is cancelled.
   grpc::ClientContext context;

@@ -26,7 +26,7 @@ namespace health = ::grpc::health::v1;
 // returns the exit code and what it wrote to stderr.
 int RunToExit(const TempDir& dir, std::vector<std::string> flags, std::string* stderr_text) {
   const std::string err_path = dir.path() + "/stderr.txt";
-  std::vector<std::string> args = {PRSERVER_PATH, "--db=" + dir.path() + "/refused.db",
+  std::vector<std::string> args = {PrserverPath(), "--db=" + dir.path() + "/refused.db",
                                    "--log_level=warning"};
   args.insert(args.end(), flags.begin(), flags.end());
   const pid_t pid = fork();

@@ -14,6 +14,11 @@
 
 namespace policy_reuse::testing {
 
+std::string PrserverPath() {
+  const char* other = std::getenv("PRSERVER_UNDER_TEST");
+  return other != nullptr && *other != '\0' ? other : PRSERVER_PATH;
+}
+
 TempDir::TempDir() {
   std::string tmpl = (std::filesystem::temp_directory_path() / "prtest-XXXXXX").string();
   path_ = mkdtemp(tmpl.data());
@@ -32,7 +37,7 @@ void ServerProcess::Start() {
   const std::string port_file = db_path_ + ".port";
   std::filesystem::remove(port_file);
   port_ = 0;
-  std::vector<std::string> args = {PRSERVER_PATH, "--listen=127.0.0.1:0", "--db=" + db_path_,
+  std::vector<std::string> args = {PrserverPath(), "--listen=127.0.0.1:0", "--db=" + db_path_,
                                    "--port_file=" + port_file, "--log_level=warning"};
   args.insert(args.end(), extra_flags_.begin(), extra_flags_.end());
   pid_ = fork();

@@ -14,6 +14,11 @@
 
 namespace policy_reuse::testing {
 
+// The prserver binary the tests run: the one built with them, or the one
+// named by $PRSERVER_UNDER_TEST (to run the tests against another build,
+// e.g. to see which of them an older server fails).
+std::string PrserverPath();
+
 class ServerProcess {
  public:
   // `db_path` persists across Start/Stop so restarts can be tested.
