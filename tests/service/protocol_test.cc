@@ -1,6 +1,6 @@
 // What generic gRPC tooling relies on: the standard health service, server
-// reflection (v1alpha, which grpcurl falls back to), bearer-token auth, and
-// pagination.
+// reflection (v1alpha here; v1 and the grpcurl-style checks are in
+// grpcurl_test.cc), bearer-token auth, and pagination.
 #include "grpcpp/generic/generic_stub.h"
 #include "gtest/gtest.h"
 #include "tests/service/test_util.h"
