@@ -74,7 +74,9 @@ void PolicyReuseService::BeginShutdown() {
 }
 
 size_t PolicyReuseService::PageBudget() const {
-  const size_t limit = static_cast<size_t>(std::max(options_.max_message_bytes, 1 << 16));
+  // Room for the response's other fields and framing: half the limit, at
+  // most 64 KiB.
+  const size_t limit = static_cast<size_t>(std::max(options_.max_message_bytes, 1));
   return std::min(kDefaultPageBudgetBytes, limit - std::min(limit / 2, size_t{64} << 10));
 }
 
@@ -223,6 +225,14 @@ grpc::Status PolicyReuseService::GetPolicy(grpc::ServerContext* context,
     auto q = DecodeQTableBinary(*bytes);
     if (!q.ok()) return ToGrpc(absl::DataLossError(q.status().message()));
     FillFullView(*q, &*policy);
+    // Also below a smaller --max_message_bytes: a clear error instead of
+    // gRPC's "Sent message larger than max".
+    if (policy->ByteSizeLong() > static_cast<size_t>(options_.max_message_bytes)) {
+      return ToGrpc(absl::FailedPreconditionError(
+          absl::StrCat(policy->name(), " in the FULL view is ", policy->ByteSizeLong(),
+                       " bytes, more than the server's --max_message_bytes (",
+                       options_.max_message_bytes, "); use ExportPolicy, which streams")));
+    }
   }
   *response = *std::move(policy);
   return grpc::Status::OK;

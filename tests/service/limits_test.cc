@@ -187,6 +187,25 @@ TEST_F(TinyMessageTest, ExportChunksFollowTheMessageLimit) {
     EXPECT_GT(bytes, 3u * 8192);
     EXPECT_GE(chunks, 4);
   }
+  // The FULL view cannot fit: a clear error pointing to ExportPolicy.
+  pb::GetPolicyRequest get;
+  get.set_name("policies/room-policy");
+  get.set_view(pb::FULL);
+  grpc::ClientContext context;
+  pb::Policy policy;
+  const grpc::Status s = stub_->GetPolicy(&context, get, &policy);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << s.error_message();
+  EXPECT_NE(s.error_message().find("ExportPolicy"), std::string::npos) << s.error_message();
+  // And list pages stay under the limit too.
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_TRUE(CreateDomain(*stub_, "room" + std::to_string(i), OpenMap(40, 40)).ok());
+  }
+  pb::ListDomainsRequest list;
+  grpc::ClientContext list_context;
+  pb::ListDomainsResponse page;
+  const grpc::Status listed = stub_->ListDomains(&list_context, list, &page);
+  ASSERT_TRUE(listed.ok()) << listed.error_message();
+  EXPECT_FALSE(page.next_page_token().empty());
 }
 
 class GoalCapTest : public ServiceTest {
