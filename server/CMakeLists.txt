@@ -4,6 +4,7 @@ add_library(pr_server
   call_tracker.cc
   events.cc
   health_service.cc
+  idle_streams.cc
   job_runner.cc
   job_stream.cc
   log.cc

@@ -26,6 +26,7 @@
 #include "server/auth.h"
 #include "server/call_tracker.h"
 #include "server/health_service.h"
+#include "server/idle_streams.h"
 #include "server/job_stream.h"
 #include "server/log.h"
 #include "server/parse_error_interceptor.h"
@@ -180,6 +181,8 @@ int main(int argc, char** argv) {
                          grpc::reflection::v1::ServerReflection::service_full_name(),
                          grpc::reflection::v1alpha::ServerReflection::service_full_name()};
   if (!absl::GetFlag(FLAGS_open_reflection)) reflection.auth = &auth;
+  IdleStreams idle_streams;
+  reflection.idle_streams = &idle_streams;
   ReflectionV1Service reflection_v1(reflection);
   ReflectionV1AlphaService reflection_v1alpha(reflection);
 
@@ -236,6 +239,7 @@ int main(int argc, char** argv) {
   sigwait(&signals, &signal_number);
   LogInfo(absl::StrCat("signal ", signal_number, ": shutting down"));
   health.Shutdown();
+  idle_streams.CancelAll();
   service.BeginShutdown();
   scheduler.Shutdown();
   // Open calls get the grace period to finish; then Shutdown with a

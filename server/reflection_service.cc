@@ -1,5 +1,6 @@
 #include "server/reflection_service.h"
 
+#include <optional>
 #include <set>
 
 #include "absl/strings/str_cat.h"
@@ -93,6 +94,13 @@ grpc::Status Serve(const ReflectionOptions& options, grpc::ServerContext* contex
                    grpc::ServerReaderWriter<Response, Request>* stream) {
   if (options.auth != nullptr) {
     if (grpc::Status s = options.auth->Check(*context); !s.ok()) return s;
+  }
+  std::optional<IdleStreams::Registration> registration;
+  if (options.idle_streams != nullptr) {
+    registration.emplace(options.idle_streams, context);
+    if (!registration->ok()) {
+      return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is shutting down");
+    }
   }
   Request request;
   while (stream->Read(&request)) {

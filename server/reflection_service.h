@@ -21,6 +21,7 @@
 #include "grpc/reflection/v1/reflection.grpc.pb.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "server/auth.h"
+#include "server/idle_streams.h"
 
 namespace policy_reuse::server {
 
@@ -29,6 +30,10 @@ struct ReflectionOptions {
   std::vector<std::string> services;
   // When set and enabled, every stream must carry a valid token.
   const Authenticator* auth = nullptr;
+  // When set, streams register here, to be cancelled at shutdown (a
+  // reflection stream otherwise waits in Read() for as long as the client
+  // keeps it open). Not owned.
+  IdleStreams* idle_streams = nullptr;
 };
 
 class ReflectionV1Service final : public grpc::reflection::v1::ServerReflection::Service {

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "grpcpp/generic/generic_stub.h"
 #include "gtest/gtest.h"
 #include "tests/service/reflection_client.h"
@@ -112,12 +113,22 @@ class ShutdownTest : public ServiceTest {
   ShutdownTest() : ServiceTest({"--shutdown_grace_seconds=30"}) {}
 };
 
-// An idle connection and an open Health/Watch must not hold up a graceful
-// stop: the watch hears NOT_SERVING and ends, and the process exits well
-// under the grace period.
+// An idle connection, an open Health/Watch and an open reflection stream
+// must not hold up a graceful stop: the watch hears NOT_SERVING and ends,
+// the reflection stream is cancelled, and the process exits well under the
+// grace period.
 TEST_F(ShutdownTest, StopsAtOnceWithIdleClientAndHealthWatch) {
   auto idle = grpc::CreateChannel(server_.address(), grpc::InsecureChannelCredentials());
   ASSERT_TRUE(idle->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(5)));
+
+  // A reflection stream left open after one question, as tools may do.
+  auto reflection = grpc::reflection::v1alpha::ServerReflection::NewStub(server_.channel());
+  grpc::ClientContext reflection_context;
+  auto question = reflection->ServerReflectionInfo(&reflection_context);
+  grpc::reflection::v1alpha::ServerReflectionRequest list;
+  list.set_list_services("");
+  grpc::reflection::v1alpha::ServerReflectionResponse answer;
+  ASSERT_TRUE(question->Write(list) && question->Read(&answer));
 
   auto stub = health::Health::NewStub(server_.channel());
   grpc::ClientContext context;
@@ -138,6 +149,7 @@ TEST_F(ShutdownTest, StopsAtOnceWithIdleClientAndHealthWatch) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_LT(seconds, 2.5) << "a graceful stop with nothing to finish took " << seconds << " s";
+  question->Finish();
 }
 
 TEST_F(GrpcurlTest, HealthWatchOfAnUnknownServiceSaysSo) {
