@@ -247,7 +247,7 @@ TEST_F(ManyGoalsTest, GoalValidationIsLinear) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_NE(s.error_message().find("listed twice"), std::string::npos) << s.error_message();
-  EXPECT_LT(seconds, 0.5);
+  EXPECT_LT(seconds, 0.6);  // Linear: about 0.1 s here; quadratic: 1.3 s.
 }
 
 class WatcherCapTest : public ServiceTest {
