@@ -23,6 +23,7 @@ add_library(pr_server
   events.cc
   job_lifecycle.cc
   health_service.cc
+  idle_streams.cc
   job_runner.cc
   job_stream.cc
   log.cc

@@ -26,9 +26,10 @@ add_dependencies(pr_service_tests prserver)
 gtest_discover_tests(pr_service_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS service)
 
 # In-process tests of the server library's parts that a client cannot see
-# (store options, the job lifecycle on real SQLite files, names), and
+# (store options, the job lifecycle on real SQLite files, names, tokens), and
 # regression tests for what the fuzzers found.
 add_executable(pr_server_unit_tests
+  auth_test.cc
   names_test.cc
   server_process.cc
   store_lifecycle_test.cc
