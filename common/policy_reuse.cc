@@ -120,6 +120,14 @@ absl::StatusOr<int> SegmentOfCheckpoint(const std::vector<Segment>& plan,
 
 }  // namespace
 
+absl::Status CheckCheckpoint(const PolicyReuseCheckpoint& checkpoint, int num_candidates,
+                             const PolicyReuseConfig& config, int num_states) {
+  auto segment = SegmentOfCheckpoint(PlanSegments(num_candidates, config), checkpoint, num_states);
+  if (!segment.ok()) return segment.status();
+  Rng probe;
+  return LoadRngState(checkpoint.rng_state, probe);
+}
+
 absl::StatusOr<PolicyReuseResult> RunPolicyReuse(Environment& env,
                                                  const std::vector<const QTable*>& candidates,
                                                  const PolicyReuseConfig& config, Rng& rng,

@@ -110,6 +110,12 @@ struct PolicyReuseResult {
 // divide evenly among the candidates go to the reuse phase, so the run always
 // has K_s + K_r trials.
 //
+// OK when `checkpoint` fits a run over `num_candidates` candidates with
+// `config` on a domain of `num_states` states (RunPolicyReuse would accept
+// it); INVALID_ARGUMENT otherwise.
+absl::Status CheckCheckpoint(const PolicyReuseCheckpoint& checkpoint, int num_candidates,
+                             const PolicyReuseConfig& config, int num_states);
+
 // With `resume_from` (a checkpoint of a run with the same environment,
 // candidates and config), `rng` is set to the checkpoint's state and the run
 // goes on from there; the observer hears only of what follows (trials,

@@ -25,10 +25,12 @@
 //   latest checkpoint.
 // - cancel (CancelJob): QUEUED -> CANCELLED at once. For a RUNNING job it
 //   sets a cancel request instead, which the owner honours at its next
-//   trial; a job whose cancel was requested can no longer end SUCCEEDED, so
-//   a cancel that CancelJob accepted always ends the job CANCELLED (even one
-//   that arrives during the final greedy test). A cancel that comes after
+//   trial; a job whose cancel was requested can no longer end in any other
+//   state, so a cancel that CancelJob accepted always ends the job CANCELLED
+//   (even one that arrives during the final greedy test). A cancel that comes after
 //   the job ended is FAILED_PRECONDITION.
+// - cancel interrupted (start-up recovery): a RUNNING job whose cancel was
+//   requested before the server stopped ends CANCELLED instead of resuming.
 // - data loss (start-up recovery, listing): a row that does not parse ends
 //   FAILED with a DATA_LOSS reason, so one corrupt row never stops the
 //   server or a list.
@@ -59,6 +61,7 @@ enum class JobTransition {
   kInterrupt,
   kCancelQueued,
   kRequestCancel,
+  kCancelInterrupted,
   kDataLoss,
 };
 

@@ -201,13 +201,15 @@ class JobObserver final : public PolicyReuseObserver {
       p->set_average_gain(t->average_gain());
     }
     sink_.Emit(std::move(e));
-    if (!Check(sink_.MaybeFlush(&cancel_requested_))) return false;
+    if (!Check(sink_.MaybeFlush(&cancel_requested_)) || !error_.ok()) return false;
     if (cancelled()) return false;
-    if (control_.stop->load()) {
-      // Stopping: leave at once while catching up (nothing new to keep);
-      // otherwise take a checkpoint at the next chance, then leave.
+    if (control_.stop != nullptr && control_.stop->load()) {
+      // Stopping: take a checkpoint at the next boundary where one can be
+      // taken, if that is within a couple of trials; otherwise (catching
+      // up, or at segments too short for one) leave at once and resume
+      // from the latest checkpoint.
       stopping_ = true;
-      return sink_.caught_up() && !checkpointed_at_stop_;
+      return sink_.caught_up() && !checkpointed_at_stop_ && ++trials_since_stop_ <= 2;
     }
     return true;
   }
@@ -246,12 +248,18 @@ class JobObserver final : public PolicyReuseObserver {
     c.set_rng_state(checkpoint.rng_state);
     c.set_total_gain(gain_sum_);
     *c.mutable_result() = job_.result();
-    *c.mutable_progress() = job_.progress();
     const std::string bytes = c.SerializeAsString();
-    Check(sink_.Flush(&cancel_requested_, &bytes));
+    const absl::Status s = sink_.Flush(&cancel_requested_, &bytes);
     last_checkpoint_trials_ = checkpoint.trials_done;
     last_checkpoint_time_ = absl::Now();
-    if (stopping_) checkpointed_at_stop_ = true;
+    if (stopping_) {
+      // Leaving either way; a failed checkpoint only means the next start
+      // resumes from the one before, and the job stays RUNNING for it.
+      checkpointed_at_stop_ = true;
+      if (!s.ok()) LogWarning(absl::StrCat(job_.name(), ": checkpoint at stop: ", s.message()));
+      return;
+    }
+    Check(s);
   }
 
   bool cancelled() const { return control_.cancel.load() || cancel_requested_; }
@@ -274,6 +282,7 @@ class JobObserver final : public PolicyReuseObserver {
   bool cancel_requested_ = false;
   bool stopping_ = false;
   bool checkpointed_at_stop_ = false;
+  int trials_since_stop_ = 0;
   absl::Status error_;
 };
 
@@ -355,8 +364,19 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
   auto id = ParseJobName("name", job.name());
   if (!id.ok()) return;
   const pb::JobSpec& spec = job.spec();
+  auto inputs = LoadInputs(store, spec);
+  const PolicyReuseConfig config = ConfigOf(spec);
   std::optional<Resume> resume;
   if (claimed.checkpoint) resume = DecodeCheckpoint(job, *claimed.checkpoint);
+  if (resume && inputs.ok()) {
+    const absl::Status fits =
+        CheckCheckpoint(resume->core, static_cast<int>(inputs->candidates.size()), config,
+                        inputs->env->num_states());
+    if (!fits.ok()) {
+      LogWarning(absl::StrCat(job.name(), ": ", fits.message(), "; starting over"));
+      resume.reset();
+    }
+  }
 
   std::shared_ptr<JobStream> stream = streams.Create(*id, claimed.last_sequence);
   EventSink sink(store, *stream, job, claimed.lease,
@@ -364,10 +384,12 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
                  options);
 
   // Ends the job; falls back to CANCELLED when a cancel was requested
-  // meanwhile, and to FAILED when the policy cannot be stored.
+  // meanwhile and to FAILED when the policy's id is taken, and retries what
+  // may pass (a busy or full disk). A job whose end cannot be stored stays
+  // RUNNING in the store, to be resumed at the next start.
   const auto end = [&](pb::JobState state, std::string reason, const pb::Policy* policy,
                        const std::string* q_binary) {
-    for (;;) {
+    for (int retries = 0;;) {
       job.set_state(state);
       *job.mutable_end_time() = Now();
       if (state == pb::FAILED) job.set_error(reason);
@@ -381,30 +403,35 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
       const absl::Status s = sink.Finish(policy, q_binary);
       if (s.ok()) return;
       sink.DropFinal();
-      policy = nullptr;
-      q_binary = nullptr;
       if (absl::IsAborted(s)) {
         LogWarning(absl::StrCat(job.name(), ": stale run stops: ", s.message()));
         return;
       }
-      if (absl::IsCancelled(s) && state == pb::SUCCEEDED) {
+      if (absl::IsCancelled(s)) {
         state = pb::CANCELLED;
         reason = "cancelled by request";
-      } else if (state == pb::SUCCEEDED) {
+        policy = nullptr;
+        q_binary = nullptr;
+      } else if (absl::IsAlreadyExists(s) && policy != nullptr) {
         state = pb::FAILED;
         reason = absl::StrCat("storing the learned policy: ", s.message());
+        policy = nullptr;
+        q_binary = nullptr;
+      } else if (++retries <= 5) {
+        LogWarning(
+            absl::StrCat(job.name(), ": storing its end failed (", s.message(), "); retrying"));
+        absl::SleepFor(absl::Milliseconds(200) * retries);
       } else {
-        LogError(absl::StrCat(job.name(), ": cannot store the end of the job: ", s.ToString()));
+        LogError(absl::StrCat(job.name(), ": cannot store the end of the job: ", s.ToString(),
+                              "; it resumes at the next start"));
         return;
       }
     }
   };
 
-  auto inputs = LoadInputs(store, spec);
   if (!inputs.ok()) {
     end(pb::FAILED, std::string(inputs.status().message()), nullptr, nullptr);
   } else {
-    const PolicyReuseConfig config = ConfigOf(spec);
     std::vector<const QTable*> candidates;
     for (const QTable& q : inputs->candidates) candidates.push_back(&q);
     const int n = static_cast<int>(candidates.size());

@@ -107,14 +107,17 @@ absl::StatusOr<pb::Job> Scheduler::Cancel(int64_t job_id) {
     }
     return s;
   }
-  // The request is stored, so the job can no longer succeed; tell its
+  // The request is stored, so the job can no longer end otherwise; tell its
   // worker at once, and give it a moment to end.
-  absl::MutexLock lock(&mu_);
-  if (auto running = running_.find(job_id); running != running_.end()) {
-    running->second->cancel = true;
-    const auto ended = [this, job_id]()
-                           ABSL_SHARED_LOCKS_REQUIRED(mu_) { return running_.count(job_id) == 0; };
-    mu_.AwaitWithTimeout(absl::Condition(&ended), absl::Seconds(10));
+  {
+    absl::MutexLock lock(&mu_);
+    if (auto running = running_.find(job_id); running != running_.end()) {
+      running->second->cancel = true;
+      const auto ended = [this, job_id]() ABSL_SHARED_LOCKS_REQUIRED(mu_) {
+        return running_.count(job_id) == 0;
+      };
+      mu_.AwaitWithTimeout(absl::Condition(&ended), absl::Seconds(10));
+    }
   }
   return store_.GetJob(job_id);
 }
@@ -137,14 +140,24 @@ void Scheduler::WorkerLoop() {
       running_[id] = control;
     }
     auto claimed = store_.ClaimJob(id, owner_);
+    bool retry = false;
     if (claimed.ok()) {
       RunJob(store_, streams_, *std::move(claimed), *control, options_.runner);
-    } else if (!absl::IsFailedPrecondition(claimed.status())) {
-      // FAILED_PRECONDITION: cancelled between queue and claim, nothing to do.
+    } else if (absl::IsFailedPrecondition(claimed.status()) || absl::IsDataLoss(claimed.status()) ||
+               absl::IsNotFound(claimed.status())) {
+      // Cancelled or deleted between queue and claim, or marked damaged:
+      // nothing to run.
+    } else {
+      // The store could not be written (busy, full): try again shortly.
       LogError(absl::StrCat(JobName(id), ": cannot claim: ", claimed.status().ToString()));
+      retry = true;
     }
     absl::MutexLock lock(&mu_);
     running_.erase(id);
+    if (retry) {
+      mu_.AwaitWithTimeout(absl::Condition(&stop_flag_), absl::Milliseconds(200));
+      if (!stop_.load()) queue_.push_front(id);
+    }
   }
 }
 
@@ -152,6 +165,7 @@ void Scheduler::Shutdown() {
   {
     absl::MutexLock lock(&mu_);
     stop_ = true;
+    stop_flag_ = true;
   }
   for (std::thread& w : workers_) {
     if (w.joinable()) w.join();

@@ -71,6 +71,7 @@ class Scheduler {
   const SchedulerOptions options_;
   const std::string owner_;
   std::atomic<bool> stop_{false};
+  bool stop_flag_ ABSL_GUARDED_BY(mu_) = false;  // stop_, for mu_'s conditions.
 
   absl::Mutex mu_;
   std::deque<int64_t> queue_ ABSL_GUARDED_BY(mu_);

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <type_traits>
 #include <utility>
@@ -161,6 +162,21 @@ absl::StatusOr<int64_t> JobReservingPolicy(Connection& db, const std::string& id
   return *row ? stmt->ColumnInt(0) : 0;
 }
 
+// "job-{n}", or "job-{n}-{k}" with the smallest k free when an older
+// database already holds a policy of that name.
+absl::StatusOr<std::string> FreeDefaultPolicyId(Connection& db, int64_t job_id) {
+  auto taken = db.Prepare("SELECT 1 FROM policies WHERE id = ?");
+  if (!taken.ok()) return taken.status();
+  std::string id = DefaultPolicyId(job_id);
+  for (int k = 1;; ++k) {
+    taken->Reset();
+    auto row = taken->Bind(1, id).Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return id;
+    id = absl::StrCat(DefaultPolicyId(job_id), "-", k);
+  }
+}
+
 // Inserts a policy row. `owner_job` is the job learning it (whose
 // reservation the id is), or 0 for an import.
 absl::Status InsertPolicyRow(Connection& db, const pb::Policy& policy, const std::string& q_binary,
@@ -206,33 +222,42 @@ std::string DefaultPolicyId(int64_t job_id) { return absl::StrCat(kJobPolicyPref
 namespace {
 
 // Takes the exclusive lock that says "a prserver has this database open":
-// an flock on "<path>.lock", held until the descriptor closes (at exit or
-// death, so a crash never leaves it stale). The file records the holder's
-// pid for the message a second server prints.
+// an flock on the database file itself (so every path to it, links
+// included, meets the same lock; SQLite's own locks are fcntl locks, which
+// are independent), held until the descriptor closes, at exit or death, so a
+// crash never leaves it stale. "<path>.lock" records the holder's pid for
+// the message a second server prints.
 absl::StatusOr<int> LockDatabase(const std::string& path) {
-  const std::string lock_path = path + ".lock";
-  const int fd = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0600);
+  const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0600);
   if (fd < 0) {
     return absl::FailedPreconditionError(
-        absl::StrCat("cannot open lock file ", lock_path, ": ", std::strerror(errno)));
+        absl::StrCat("cannot open database ", path, ": ", std::strerror(errno)));
   }
+  const std::string pid_path = path + ".lock";
   if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
     const int error = errno;
-    char holder[32] = {};
-    const ssize_t n = pread(fd, holder, sizeof(holder) - 1, 0);
     close(fd);
     if (error == EWOULDBLOCK) {
+      std::string holder = "unknown";
+      if (std::FILE* f = std::fopen(pid_path.c_str(), "r")) {
+        char text[32] = {};
+        if (std::fgets(text, sizeof(text), f) != nullptr) {
+          holder = std::string(absl::StripAsciiWhitespace(text));
+        }
+        std::fclose(f);
+      }
       return absl::FailedPreconditionError(
-          absl::StrCat("database ", path, " is in use by another prserver (pid ",
-                       n > 0 ? absl::StripAsciiWhitespace(holder) : "unknown", ", lock file ",
-                       lock_path, "); two servers on one SQLite file would both run its jobs"));
+          absl::StrCat("database ", path, " is in use by another prserver (pid ", holder,
+                       "); two servers on one SQLite file would both run its jobs"));
     }
     return absl::FailedPreconditionError(
-        absl::StrCat("cannot lock ", lock_path, ": ", std::strerror(error)));
+        absl::StrCat("cannot lock ", path, ": ", std::strerror(error)));
   }
-  const std::string pid = absl::StrCat(getpid(), "\n");
-  if (ftruncate(fd, 0) != 0 || pwrite(fd, pid.data(), pid.size(), 0) < 0) {
-    LogWarning(absl::StrCat("cannot write the pid into ", lock_path));
+  if (std::FILE* f = std::fopen(pid_path.c_str(), "w")) {
+    std::fprintf(f, "%d\n", static_cast<int>(getpid()));
+    std::fclose(f);
+  } else {
+    LogWarning(absl::StrCat("cannot write the pid into ", pid_path));
   }
   return fd;
 }
@@ -287,8 +312,13 @@ absl::Status MigrateData(Connection& db, int to_version) {
       if (!*row) break;
       pb::Policy meta;
       const uint32_t checksum = QTableChecksum(stmt->ColumnBlob(2));
-      if (meta.ParseFromString(stmt->ColumnBlob(1))) meta.set_checksum(checksum);
-      policies.emplace_back(stmt->ColumnText(0), meta.SerializeAsString());
+      std::string bytes = stmt->ColumnBlob(1);
+      // Damaged metadata keeps its bytes for a person to look at.
+      if (meta.ParseFromString(bytes)) {
+        meta.set_checksum(checksum);
+        bytes = meta.SerializeAsString();
+      }
+      policies.emplace_back(stmt->ColumnText(0), std::move(bytes));
       checksums.push_back(checksum);
     }
   }
@@ -302,17 +332,35 @@ absl::Status MigrateData(Connection& db, int to_version) {
                          .Run();
     if (!s.ok()) return s;
   }
-  // Active jobs' candidates, so they cannot be deleted from under them.
+  // Active jobs: their candidates, so they cannot be deleted from under
+  // them, and the id of the policy they will learn (v1 named it "job-{n}"
+  // only at the end), reserved.
   auto jobs = db.Prepare("SELECT id, data FROM jobs WHERE state IN (1, 2)");
   if (!jobs.ok()) return jobs.status();
   auto insert = db.Prepare("INSERT OR IGNORE INTO job_candidates(job_id, policy_id) VALUES(?, ?)");
   if (!insert.ok()) return insert.status();
+  auto reserve = db.Prepare("UPDATE jobs SET data = ?, policy_id = ? WHERE id = ?");
+  if (!reserve.ok()) return reserve.status();
   for (;;) {
     auto row = jobs->Step();
     if (!row.ok()) return row.status();
     if (!*row) break;
     pb::Job job;
     if (!job.ParseFromString(jobs->ColumnBlob(1))) continue;
+    const int64_t job_id = jobs->ColumnInt(0);
+    if (!job.spec().skip_library()) {
+      if (job.spec().policy_id().empty()) {
+        auto free_id = FreeDefaultPolicyId(db, job_id);
+        if (!free_id.ok()) return free_id.status();
+        job.mutable_spec()->set_policy_id(*free_id);
+      }
+      reserve->Reset();
+      absl::Status s = reserve->BindBlob(1, job.SerializeAsString())
+                           .Bind(2, job.spec().policy_id())
+                           .Bind(3, job_id)
+                           .Run();
+      if (!s.ok()) return s;
+    }
     for (const std::string& name : job.spec().candidate_policies()) {
       insert->Reset();
       absl::Status s = insert->Bind(1, jobs->ColumnInt(0))
@@ -692,7 +740,8 @@ absl::Status Guard(JobTransition transition, const JobRow& row, pb::JobState to,
 
 absl::Status CheckFingerprint(const pb::Job& job, const std::string& stored,
                               const std::string& request_id, const std::string& fingerprint) {
-  if (stored == fingerprint) return absl::OkStatus();
+  // Jobs from before fingerprints (schema 1) take any retry.
+  if (stored == fingerprint || stored.empty()) return absl::OkStatus();
   return absl::InvalidArgumentError(
       absl::StrCat("request_id '", request_id.substr(0, 64), "' was already used by ", job.name(),
                    " for a different request; use a new request_id for a new job"));
@@ -709,6 +758,36 @@ absl::StatusOr<std::pair<pb::Job, std::string>> JobOfRequest(Connection& db,
   if (!row.ok()) return row.status();
   if (!*row) return absl::NotFoundError("no job has this request_id");
   return std::pair{ParseJobRow(find->ColumnInt(0), find->ColumnBlob(1)), find->ColumnBlob(2)};
+}
+
+// What an ended job no longer needs: its checkpoint, its hold on its
+// candidates and on its policy id.
+absl::Status ReleaseJobResources(Connection& db, int64_t id) {
+  for (const char* sql : {"DELETE FROM job_checkpoints WHERE job_id = ?",
+                          "DELETE FROM job_candidates WHERE job_id = ?",
+                          "UPDATE jobs SET policy_id = NULL WHERE id = ?"}) {
+    auto stmt = db.Prepare(sql);
+    if (!stmt.ok()) return stmt.status();
+    if (auto s = stmt->Bind(1, id).Run(); !s.ok()) return s;
+  }
+  return absl::OkStatus();
+}
+
+// The terminal event of a job ended outside its run (cancel, recovery):
+// numbered after everything stored, with the row updated to say so.
+absl::StatusOr<pb::JobEvent> EndEvent(Connection& db, pb::Job& job, int64_t id, pb::JobState state,
+                                      absl::string_view reason) {
+  auto last = db.Prepare("SELECT COALESCE(MAX(seq), 0) FROM job_events WHERE job_id = ?");
+  if (!last.ok()) return last.status();
+  last->Bind(1, id);
+  if (auto r = last->Step(); !r.ok()) return r.status();
+  job.set_state(state);
+  *job.mutable_end_time() = Now();
+  pb::JobEvent event = StateEvent(state, reason);
+  event.set_job(job.name());
+  event.set_sequence(last->ColumnInt(0) + 1);
+  job.set_last_sequence(event.sequence());
+  return event;
 }
 
 }  // namespace
@@ -771,7 +850,10 @@ absl::StatusOr<pb::Job> Store::InsertJob(NewJob in, bool* existed) {
     job.set_name(JobName(id));
     job.set_last_sequence(in.first_event.sequence());
     if (!job.spec().skip_library() && explicit_id.empty()) {
-      job.mutable_spec()->set_policy_id(DefaultPolicyId(id));
+      // A database from before reserved ids may hold an imported "job-{n}".
+      auto free_id = FreeDefaultPolicyId(db, id);
+      if (!free_id.ok()) return free_id.status();
+      job.mutable_spec()->set_policy_id(*free_id);
     }
     auto update = db.Prepare("UPDATE jobs SET data = ?, policy_id = ? WHERE id = ?");
     if (!update.ok()) return update.status();
@@ -784,11 +866,22 @@ absl::StatusOr<pb::Job> Store::InsertJob(NewJob in, bool* existed) {
     if (auto r = update->Bind(3, id).Run(); !r.ok()) return r;
     auto candidate = db.Prepare("INSERT INTO job_candidates(job_id, policy_id) VALUES(?, ?)");
     if (!candidate.ok()) return candidate.status();
-    for (const std::string& name : job.spec().candidate_policies()) {
+    auto exists = db.Prepare("SELECT 1 FROM policies WHERE id = ?");
+    if (!exists.ok()) return exists.status();
+    for (int i = 0; i < job.spec().candidate_policies_size(); ++i) {
+      const std::string& name = job.spec().candidate_policies(i);
+      const std::string policy_id = name.substr(std::string("policies/").size());
+      // Checked again here, atomically with the insert: a delete may have
+      // come between validation and now.
+      exists->Reset();
+      auto found = exists->Bind(1, policy_id).Step();
+      if (!found.ok()) return found.status();
+      if (!*found) {
+        return absl::NotFoundError(
+            absl::StrCat("spec.candidate_policies[", i, "]: ", name, " does not exist"));
+      }
       candidate->Reset();
-      absl::Status r =
-          candidate->Bind(1, id).Bind(2, name.substr(std::string("policies/").size())).Run();
-      if (!r.ok()) return r;
+      if (absl::Status r = candidate->Bind(1, id).Bind(2, policy_id).Run(); !r.ok()) return r;
     }
     pb::JobEvent event = in.first_event;
     event.set_job(job.name());
@@ -876,21 +969,15 @@ namespace {
 absl::Status MarkDamaged(Connection& db, int64_t id, const JobRow& row) {
   if (auto s = Guard(JobTransition::kDataLoss, row, pb::FAILED, JobName(id)); !s.ok()) return s;
   pb::Job job = DamagedJob(id);
-  *job.mutable_end_time() = Now();
-  auto last = db.Prepare("SELECT COALESCE(MAX(seq), 0) FROM job_events WHERE job_id = ?");
-  if (!last.ok()) return last.status();
-  last->Bind(1, id);
-  if (auto r = last->Step(); !r.ok()) return r.status();
-  pb::JobEvent event = StateEvent(pb::FAILED, job.error());
-  event.set_job(job.name());
-  event.set_sequence(last->ColumnInt(0) + 1);
-  job.set_last_sequence(event.sequence());
-  auto keep = db.Prepare("UPDATE jobs SET damaged_data = data, policy_id = NULL WHERE id = ?");
+  auto event = EndEvent(db, job, id, pb::FAILED, job.error());
+  if (!event.ok()) return event.status();
+  auto keep = db.Prepare("UPDATE jobs SET damaged_data = data WHERE id = ?");
   if (!keep.ok()) return keep.status();
   if (auto s = keep->Bind(1, id).Run(); !s.ok()) return s;
   if (auto s = WriteJobRow(db, JobTransition::kDataLoss, id, job, nullptr); !s.ok()) return s;
+  if (auto s = ReleaseJobResources(db, id); !s.ok()) return s;
   LogError(absl::StrCat(job.name(), ": ", job.error(), "; marked FAILED"));
-  return InsertEvents(db, id, {event});
+  return InsertEvents(db, id, {*event});
 }
 
 }  // namespace
@@ -927,15 +1014,12 @@ absl::StatusOr<Store::ClaimedJob> Store::ClaimJob(int64_t id, const std::string&
     }
     if (auto w = WriteJobRow(db, JobTransition::kClaim, id, job, &claimed.lease); !w.ok()) return w;
     if (auto e = InsertEvents(db, id, events); !e.ok()) return e;
-    auto checkpoint = db.Prepare("SELECT sequence, data FROM job_checkpoints WHERE job_id = ?");
+    auto checkpoint = db.Prepare("SELECT data FROM job_checkpoints WHERE job_id = ?");
     if (!checkpoint.ok()) return checkpoint.status();
     checkpoint->Bind(1, id);
     auto found = checkpoint->Step();
     if (!found.ok()) return found.status();
-    if (*found) {
-      claimed.checkpoint_sequence = checkpoint->ColumnInt(0);
-      claimed.checkpoint = checkpoint->ColumnBlob(1);
-    }
+    if (*found) claimed.checkpoint = checkpoint->ColumnBlob(0);
     auto last = db.Prepare("SELECT COALESCE(MAX(seq), 0) FROM job_events WHERE job_id = ?");
     if (!last.ok()) return last.status();
     last->Bind(1, id);
@@ -984,22 +1068,16 @@ absl::Status Store::FinishJob(const pb::Job& job, const JobLease& lease,
     if (!row.ok()) return row.status();
     if (auto l = CheckLease(*row, lease, job.name()); !l.ok()) return l;
     if (auto g = Guard(JobTransition::kFinish, *row, job.state(), job.name()); !g.ok()) return g;
-    if (job.state() == pb::SUCCEEDED && row->cancel_requested) {
+    if (job.state() != pb::CANCELLED && row->cancel_requested) {
       return absl::CancelledError(absl::StrCat(job.name(), " was cancelled before it could end"));
     }
     if (auto w = WriteJobRow(db, JobTransition::kFinish, *id, job, &lease); !w.ok()) return w;
     if (auto e = InsertEvents(db, *id, events); !e.ok()) return e;
-    auto drop = db.Prepare("DELETE FROM job_checkpoints WHERE job_id = ?");
-    if (!drop.ok()) return drop.status();
-    if (auto r = drop->Bind(1, *id).Run(); !r.ok()) return r;
-    auto done = db.Prepare("DELETE FROM job_candidates WHERE job_id = ?");
-    if (!done.ok()) return done.status();
-    if (auto r = done->Bind(1, *id).Run(); !r.ok()) return r;
-    if (policy != nullptr) return InsertPolicyRow(db, *policy, *q_binary, *id);
-    // Nothing learned: the reserved id is free again.
-    auto release = db.Prepare("UPDATE jobs SET policy_id = NULL WHERE id = ?");
-    if (!release.ok()) return release.status();
-    return release->Bind(1, *id).Run();
+    if (policy != nullptr) {
+      if (auto p = InsertPolicyRow(db, *policy, *q_binary, *id); !p.ok()) return p;
+    }
+    // The policy, if any, holds the id from here on.
+    return ReleaseJobResources(db, *id);
   });
 }
 
@@ -1017,6 +1095,21 @@ absl::StatusOr<std::vector<int64_t>> Store::InterruptRunningJobs() {
       pb::Job job;
       if (!ParseJobData(id, row->data, &job)) {
         if (auto m = MarkDamaged(db, id, *row); !m.ok()) return m;
+        continue;
+      }
+      if (row->cancel_requested) {
+        // Cancelled before the stop: end it rather than resume it.
+        if (auto g = Guard(JobTransition::kCancelInterrupted, *row, pb::CANCELLED, job.name());
+            !g.ok()) {
+          return g;
+        }
+        job.clear_result();
+        auto event = EndEvent(db, job, id, pb::CANCELLED, "cancelled by request");
+        if (!event.ok()) return event.status();
+        if (auto w = WriteJobRow(db, JobTransition::kCancelInterrupted, id, job, nullptr); !w.ok())
+          return w;
+        if (auto r = ReleaseJobResources(db, id); !r.ok()) return r;
+        if (auto e = InsertEvents(db, id, {*event}); !e.ok()) return e;
         continue;
       }
       if (auto g = Guard(JobTransition::kInterrupt, *row, pb::QUEUED, job.name()); !g.ok()) {
@@ -1049,6 +1142,7 @@ absl::StatusOr<std::vector<int64_t>> Store::InterruptRunningJobs() {
 
 absl::StatusOr<pb::Job> Store::CancelQueuedJob(int64_t id) {
   pb::Job job;
+  bool damaged = false;
   absl::Status s = Write([&](Connection& db) -> absl::Status {
     auto row = ReadJobRow(db, id);
     if (!row.ok()) return row.status();
@@ -1056,25 +1150,17 @@ absl::StatusOr<pb::Job> Store::CancelQueuedJob(int64_t id) {
       return g;
     }
     if (!ParseJobData(id, row->data, &job)) {
-      job = DamagedJob(id);
+      damaged = true;
       return MarkDamaged(db, id, *row);
     }
-    job.set_state(pb::CANCELLED);
-    *job.mutable_end_time() = Now();
-    pb::JobEvent e = StateEvent(pb::CANCELLED, "cancelled by request while queued");
-    e.set_job(job.name());
-    e.set_sequence(job.last_sequence() + 1);
-    job.set_last_sequence(e.sequence());
+    auto event = EndEvent(db, job, id, pb::CANCELLED, "cancelled by request while queued");
+    if (!event.ok()) return event.status();
     if (auto w = WriteJobRow(db, JobTransition::kCancelQueued, id, job, nullptr); !w.ok()) return w;
-    auto release = db.Prepare("UPDATE jobs SET policy_id = NULL WHERE id = ?");
-    if (!release.ok()) return release.status();
-    if (auto r = release->Bind(1, id).Run(); !r.ok()) return r;
-    auto done = db.Prepare("DELETE FROM job_candidates WHERE job_id = ?");
-    if (!done.ok()) return done.status();
-    if (auto r = done->Bind(1, id).Run(); !r.ok()) return r;
-    return InsertEvents(db, id, {e});
+    if (auto r = ReleaseJobResources(db, id); !r.ok()) return r;
+    return InsertEvents(db, id, {*event});
   });
   if (!s.ok()) return s;
+  if (damaged) return absl::DataLossError(absl::StrCat(JobName(id), " does not parse"));
   return job;
 }
 

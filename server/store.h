@@ -8,9 +8,10 @@
 // changes several rows (a job ending with its event and its learned policy)
 // is one transaction, so a crash never leaves half of it.
 //
-// One process at a time: Open takes an exclusive lock on "<path>.lock" for
-// the store's life (released by the kernel if the process dies), so a second
-// prserver on the same file refuses to start instead of running its jobs too.
+// One process at a time: Open takes an exclusive lock (flock) on the
+// database file for the store's life, released by the kernel if the process
+// dies, so a second prserver on the same file refuses to start instead of
+// running its jobs too. "<path>.lock" holds the owner's pid, for messages.
 //
 // Jobs change state only through the transitions of job_lifecycle.h, each a
 // conditional write: ABORTED when a lease no longer matches (the caller's
@@ -113,8 +114,10 @@ class Store {
   };
   // submit: inserts a job with its first event, reserving the id of the
   // policy it will learn (spec.policy_id, or DefaultPolicyId, which is
-  // written into the spec) unless spec.skip_library. ALREADY_EXISTS when that
-  // id is taken by a policy or reserved by another job. With a request_id
+  // written into the spec) unless spec.skip_library. ALREADY_EXISTS when an
+  // explicit id is taken by a policy or reserved by another job (a default
+  // id that an old database already holds gets a "-{k}" suffix); NOT_FOUND
+  // naming the field for a candidate that is gone. With a request_id
   // already used, returns that job and sets `*existed` (INVALID_ARGUMENT when
   // it came with a different request).
   absl::StatusOr<pb::Job> InsertJob(NewJob job, bool* existed);
@@ -134,10 +137,8 @@ class Store {
     pb::Job job;  // As stored, now RUNNING.
     JobLease lease;
     int64_t last_sequence = 0;  // Of the events stored so far.
-    // The latest checkpoint, if any, and the sequence of the last event it
-    // covers.
+    // The latest checkpoint, if any.
     std::optional<std::string> checkpoint;
-    int64_t checkpoint_sequence = 0;
   };
   // claim: QUEUED -> RUNNING owned by `owner` under a new generation. The
   // first claim appends the RUNNING event (sequence 2) and sets start_time.
@@ -153,17 +154,20 @@ class Store {
                                       int64_t checkpoint_sequence = 0);
   // finish: `job` in its terminal state with its last events and, on
   // success, its learned policy (under the reserved id), atomically; the
-  // checkpoint goes, and a job that learned nothing frees its policy id.
-  // CANCELLED, writing nothing, when `job` is SUCCEEDED but a cancel was
-  // requested: the caller finishes it CANCELLED instead.
+  // checkpoint goes, and the policy id's reservation ends (the policy, if
+  // any, now holds the id). CANCELLED, writing nothing, when `job` is not
+  // CANCELLED but a cancel was requested: the caller finishes it CANCELLED
+  // instead.
   absl::Status FinishJob(const pb::Job& job, const JobLease& lease,
                          const std::vector<pb::JobEvent>& events,
                          const pb::Policy* policy = nullptr, const std::string* q_binary = nullptr);
   // interrupt: every RUNNING job goes back to QUEUED (restarts + 1) to be
-  // resumed; rows that do not parse end FAILED (data loss). Returns the ids
-  // re-queued. Only for start-up, before any job runs.
+  // resumed, or ends CANCELLED when its cancel was requested; rows that do
+  // not parse end FAILED (data loss). Returns the ids re-queued. Only for
+  // start-up, before any job runs.
   absl::StatusOr<std::vector<int64_t>> InterruptRunningJobs();
-  // cancel: a QUEUED job ends CANCELLED at once, with its event.
+  // cancel: a QUEUED job ends CANCELLED at once, with its event. DATA_LOSS
+  // (after marking it FAILED) when its row does not parse.
   absl::StatusOr<pb::Job> CancelQueuedJob(int64_t id);
   // request cancel: marks a RUNNING job so that it ends CANCELLED.
   absl::Status RequestCancel(int64_t id);
@@ -189,7 +193,7 @@ class Store {
 
   const std::string path_;
   const StoreOptions options_;
-  const int lock_fd_;  // Holds the lock on "<path>.lock"; closed (unlocked) last.
+  const int lock_fd_;  // Holds the flock on the database file; closed (unlocked) last.
   absl::Mutex write_mu_;
   std::unique_ptr<Connection> writer_ ABSL_GUARDED_BY(write_mu_);
   absl::Mutex read_mu_;

@@ -35,6 +35,7 @@ add_executable(pr_server_unit_tests
   store_lifecycle_test.cc
   store_options_test.cc
 )
-target_link_libraries(pr_server_unit_tests PRIVATE pr_server GTest::gtest_main GTest::gmock)
+target_link_libraries(pr_server_unit_tests PRIVATE pr_server PkgConfig::SQLITE3 GTest::gtest_main
+  GTest::gmock)
 target_compile_definitions(pr_server_unit_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>")
 gtest_discover_tests(pr_server_unit_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)

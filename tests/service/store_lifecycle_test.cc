@@ -1,5 +1,7 @@
 // The store's job transitions in-process: leases that go stale can never
 // write, the lifecycle table guards every transition, one process per file.
+#include <sqlite3.h>
+
 #include <filesystem>
 #include <string>
 
@@ -118,6 +120,115 @@ TEST_F(StoreLifecycleTest, QueuedCancelAndClaimRaceHasOneWinner) {
   EXPECT_TRUE(absl::IsFailedPrecondition(store_->CancelQueuedJob(other).status()));
 }
 
+TEST_F(StoreLifecycleTest, AnyEndOfACancelledJobIsCancelled) {
+  const int64_t id = Insert();
+  auto run = store_->ClaimJob(id, "a");
+  ASSERT_TRUE(run.ok());
+  ASSERT_TRUE(store_->RequestCancel(id).ok());
+  pb::Job failed = run->job;
+  failed.set_state(pb::FAILED);
+  EXPECT_TRUE(absl::IsCancelled(store_->FinishJob(failed, run->lease, {})));
+}
+
+TEST_F(StoreLifecycleTest, ACancelRequestedBeforeAStopEndsTheJobAtRecovery) {
+  const int64_t id = Insert();
+  ASSERT_TRUE(store_->ClaimJob(id, "a").ok());
+  ASSERT_TRUE(store_->RequestCancel(id).ok());
+  auto requeued = store_->InterruptRunningJobs();
+  ASSERT_TRUE(requeued.ok());
+  EXPECT_TRUE(requeued->empty());
+  auto job = store_->GetJob(id);
+  ASSERT_TRUE(job.ok());
+  EXPECT_EQ(job->state(), pb::CANCELLED);
+  auto events = store_->ReadEvents(id, 0, 10);
+  ASSERT_TRUE(events.ok());
+  EXPECT_EQ(events->back().state_change().state(), pb::CANCELLED);
+  EXPECT_EQ(events->back().sequence(), job->last_sequence());
+}
+
+TEST_F(StoreLifecycleTest, AFinishedJobNoLongerHoldsItsPolicyId) {
+  Store::NewJob in;
+  in.job.set_state(pb::QUEUED);
+  in.job.mutable_spec()->set_domain("domains/office");
+  in.job.mutable_spec()->set_policy_id("kept");
+  in.first_event = StateEvent(pb::QUEUED, "submitted");
+  in.first_event.set_sequence(1);
+  bool existed = false;
+  auto inserted = store_->InsertJob(in, &existed);
+  ASSERT_TRUE(inserted.ok()) << inserted.status();
+  const int64_t id = std::stoll(inserted->name().substr(5));
+  auto run = store_->ClaimJob(id, "a");
+  ASSERT_TRUE(run.ok());
+  pb::Policy policy;
+  policy.set_name("policies/kept");
+  policy.set_domain("domains/office");
+  const std::string table = "not really a table, but bytes";
+  pb::Job done = run->job;
+  done.set_state(pb::SUCCEEDED);
+  ASSERT_TRUE(store_->FinishJob(done, run->lease, {}, &policy, &table).ok());
+  ASSERT_TRUE(store_->DeletePolicy("kept").ok());
+  // The id is free again once its policy is gone.
+  EXPECT_TRUE(store_->InsertPolicy(policy, table).ok());
+}
+
+// A schema-1 database (as the previous release wrote it) with a queued job
+// whose policy would be "job-1" and an imported policy already named so.
+TEST(StoreMigrationTest, QueuedJobsOfASchemaOneDatabaseGetAFreeReservedPolicyId) {
+  std::string tmpl = (std::filesystem::temp_directory_path() / "prmigrate-XXXXXX").string();
+  const std::string dir = mkdtemp(tmpl.data());
+  const std::string path = dir + "/old.db";
+  pb::Job job;
+  job.set_name("jobs/1");
+  job.set_state(pb::QUEUED);
+  job.mutable_spec()->set_domain("domains/office");
+  job.mutable_spec()->add_candidate_policies("policies/job-1");
+  pb::Policy policy;
+  policy.set_name("policies/job-1");
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    const char* v1 =
+        "CREATE TABLE domains(id TEXT PRIMARY KEY, builtin INTEGER NOT NULL, data BLOB NOT NULL);"
+        "CREATE TABLE policies(id TEXT PRIMARY KEY, domain_id TEXT NOT NULL REFERENCES "
+        "domains(id), goals_key TEXT NOT NULL, labels TEXT NOT NULL, meta BLOB NOT NULL, q_table "
+        "BLOB NOT NULL, checksum INTEGER NOT NULL);"
+        "CREATE INDEX policies_by_domain ON policies(domain_id, id);"
+        "CREATE TABLE jobs(id INTEGER PRIMARY KEY AUTOINCREMENT, state INTEGER NOT NULL, "
+        "domain_id TEXT NOT NULL REFERENCES domains(id), request_id TEXT UNIQUE, data BLOB NOT "
+        "NULL);"
+        "CREATE INDEX jobs_by_state ON jobs(state, id);"
+        "CREATE TABLE job_events(job_id INTEGER NOT NULL REFERENCES jobs(id) ON DELETE CASCADE, "
+        "seq INTEGER NOT NULL, data BLOB NOT NULL, PRIMARY KEY(job_id, seq)) WITHOUT ROWID;"
+        "PRAGMA user_version = 1;";
+    ASSERT_EQ(sqlite3_exec(db, v1, nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_stmt* stmt = nullptr;
+    sqlite3_prepare_v2(db,
+                       "INSERT INTO policies VALUES('job-1', 'office', '3,3', '{}', ?, x'00', 0);",
+                       -1, &stmt, nullptr);
+    const std::string meta = policy.SerializeAsString();
+    sqlite3_bind_blob(stmt, 1, meta.data(), static_cast<int>(meta.size()), SQLITE_TRANSIENT);
+    ASSERT_EQ(sqlite3_step(stmt), SQLITE_DONE);
+    sqlite3_finalize(stmt);
+    sqlite3_prepare_v2(db, "INSERT INTO jobs(id, state, domain_id, data) VALUES(1, 1, 'office', ?)",
+                       -1, &stmt, nullptr);
+    const std::string data = job.SerializeAsString();
+    sqlite3_bind_blob(stmt, 1, data.data(), static_cast<int>(data.size()), SQLITE_TRANSIENT);
+    ASSERT_EQ(sqlite3_step(stmt), SQLITE_DONE);
+    sqlite3_finalize(stmt);
+    sqlite3_close(db);
+  }
+  {
+    auto store = Store::Open(path);
+    ASSERT_TRUE(store.ok()) << store.status();
+    auto migrated = (*store)->GetJob(1);
+    ASSERT_TRUE(migrated.ok());
+    EXPECT_EQ(migrated->spec().policy_id(), "job-1-1");
+    // Reserved: an import cannot take it, and the job's candidate is held.
+    EXPECT_TRUE(absl::IsFailedPrecondition((*store)->DeletePolicy("job-1")));
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST(JobLifecycleTest, TheTableAllowsOnlyItsTransitions) {
   EXPECT_TRUE(CheckTransition(JobTransition::kClaim, pb::QUEUED, pb::RUNNING, "jobs/1").ok());
   EXPECT_FALSE(CheckTransition(JobTransition::kClaim, pb::SUCCEEDED, pb::RUNNING, "jobs/1").ok());
@@ -125,6 +236,10 @@ TEST(JobLifecycleTest, TheTableAllowsOnlyItsTransitions) {
   EXPECT_FALSE(CheckTransition(JobTransition::kFinish, pb::RUNNING, pb::QUEUED, "jobs/1").ok());
   EXPECT_TRUE(CheckTransition(JobTransition::kInterrupt, pb::RUNNING, pb::QUEUED, "jobs/1").ok());
   EXPECT_EQ(FromStatesSql(JobTransition::kDataLoss), "(1, 2)");
+  for (int t = 0; t <= static_cast<int>(JobTransition::kDataLoss); ++t) {
+    EXPECT_EQ(static_cast<int>(RuleOf(static_cast<JobTransition>(t)).transition), t)
+        << "the table is in JobTransition's order";
+  }
   for (pb::JobState terminal : {pb::SUCCEEDED, pb::FAILED, pb::CANCELLED}) {
     for (int t = 0; t <= static_cast<int>(JobTransition::kDataLoss); ++t) {
       for (int to = 1; to <= 5; ++to) {

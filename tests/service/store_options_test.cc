@@ -69,7 +69,8 @@ TEST(StoreReadersTest, ReaderPoolIsBounded) {
   }
   for (auto& t : threads) t.join();
   EXPECT_EQ(failures.load(), 0);
-  EXPECT_LE(OpenDescriptorsOn(path), 1 + options.max_readers);  // The writer and the readers.
+  // The lock, the writer and the readers.
+  EXPECT_LE(OpenDescriptorsOn(path), 2 + options.max_readers);
 }
 
 }  // namespace
