@@ -51,7 +51,9 @@ export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:report_error_type=1"
 # Servers started by the service tests get SIGTERM at each test's end (not
 # SIGKILL), so their exit-time leak check runs (tests/service/server_process.cc).
 export PR_TEST_STOP_SERVER=graceful
-export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:report_signal_unsafe=0:suppressions=$root/deploy/sanitizers/tsan.supp:print_suppressions=0"
+# report_thread_leaks=0: gRPC leaves its own threads (timer, executor)
+# running at exit by design.
+export TSAN_OPTIONS="halt_on_error=1:report_thread_leaks=0:second_deadlock_stack=1:report_signal_unsafe=0:suppressions=$root/deploy/sanitizers/tsan.supp:print_suppressions=0"
 
 if [[ ! -f $dir/build.ninja ]]; then
   # -O1: a sanitized run is several times slower than Release already; -O1
