@@ -220,7 +220,12 @@ run "restart job" 0 submit-task --domain office --goal 20,4 --from-scratch --tot
 RJOB=$OUT
 "$PRCLIENT" watch "$RJOB" --events >"$WORK/restart.out" 2>"$WORK/restart.err" &
 WATCHER=$!
-sleep 1
+# Stop only once the watch is streaming: a first connection that fails is
+# an error, not a reconnect (a slow, sanitized prclient may take seconds).
+for _ in $(seq 150); do
+  [[ -s $WORK/restart.out ]] && break
+  sleep 0.2
+done
 stop_server
 start_server "$PORT"
 for _ in $(seq 100); do
