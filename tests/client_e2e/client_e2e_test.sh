@@ -232,12 +232,20 @@ for _ in $(seq 100); do
   grep -q "reconnecting after event" "$WORK/restart.err" && break
   sleep 0.1
 done
-BEFORE=$(wc -l <"$WORK/restart.out")
-# The watcher may still be in its reconnect backoff, and the resumed job
-# first regenerates the events it already stored: wait for new ones (up to
-# 30 s, for slow sanitized builds) rather than a fixed time.
+# The last event stored before the stop. The resumed job first regenerates
+# those (skipping them) and the watcher may still be in its reconnect
+# backoff: wait up to 30 s (slow sanitized builds) for a newer event, so the
+# cancel below comes after the job has caught up. Counting lines instead
+# would be fooled by the watcher's buffered output of old events.
+BEFORE=$("$PRCLIENT" jobs get "$RJOB" --output json | sed -n 's/.*"lastSequence": *"\([0-9]*\)".*/\1/p')
+BEFORE=${BEFORE:-0}
+last_sequence() {
+  tail -n 1 "$WORK/restart.out" | sed -n 's/^{"job":"[^"]*","sequence":"\([0-9]*\)".*/\1/p'
+}
+AFTER=0
 for _ in $(seq 150); do
-  AFTER=$(wc -l <"$WORK/restart.out")
+  AFTER=$(last_sequence)
+  AFTER=${AFTER:-0}
   [[ $AFTER -gt $BEFORE ]] && break
   sleep 0.2
 done
