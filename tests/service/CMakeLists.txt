@@ -5,6 +5,7 @@ add_executable(pr_service_tests
   flow_test.cc
   protocol_test.cc
   restart_test.cc
+  resume_cancel_test.cc
   slow_reuse_test.cc
   server_process.cc
   test_util.cc
