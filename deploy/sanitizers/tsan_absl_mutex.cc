@@ -50,8 +50,8 @@ namespace {
 template <typename F>
 F Real(const char* cls, const char* suffix) {
   const char* ns = PR_STR(ABSL_OPTION_INLINE_NAMESPACE_NAME);
-  const std::string name = std::string("_ZN4absl") + std::to_string(std::strlen(ns)) + ns + cls +
-                           suffix;
+  const std::string name =
+      std::string("_ZN4absl") + std::to_string(std::strlen(ns)) + ns + cls + suffix;
   void* f = dlsym(RTLD_NEXT, name.c_str());
   if (f == nullptr) {
     std::fprintf(stderr, "tsan_absl_mutex: %s not found\n", name.c_str());

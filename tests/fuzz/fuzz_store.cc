@@ -69,8 +69,8 @@ server::Store* Open() {
   const int office_states = OfficeMap().num_cells();
   for (int i = 1; i <= 2; ++i) {
     const Task t = OfficePastTask(i);
-    AddPolicy(**store, "omega" + std::to_string(i), "domains/office", office_states,
-              t.goals[0].x, t.goals[0].y);
+    AddPolicy(**store, "omega" + std::to_string(i), "domains/office", office_states, t.goals[0].x,
+              t.goals[0].y);
   }
   AddPolicy(**store, "tiny-a", "domains/tiny", tiny.num_cells(), 1, 1);
   return store->release();

@@ -80,8 +80,8 @@ int main(int argc, char** argv) {
   }
   Write("page_token", "not-base64.token", "v1:omega1");
 
-  for (const char* name :
-       {"domains/office", "policies/omega1", "policies/job-3", "jobs/1", "jobs/1234567", "omega4"}) {
+  for (const char* name : {"domains/office", "policies/omega1", "policies/job-3", "jobs/1",
+                           "jobs/1234567", "omega4"}) {
     std::string file(name);
     for (char& c : file) c = c == '/' ? '_' : c;
     Write("names", file + ".name", name);

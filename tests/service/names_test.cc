@@ -34,7 +34,8 @@ TEST(ResourceNameTest, RoundTrips) {
 }
 
 TEST(PageTokenTest, RoundTripsAnyKey) {
-  for (const std::string& key : {std::string("42"), std::string("omega1"), std::string("\0\xff", 2)}) {
+  for (const std::string& key :
+       {std::string("42"), std::string("omega1"), std::string("\0\xff", 2)}) {
     const auto back = DecodePageToken(EncodePageToken(key));
     ASSERT_TRUE(back.ok()) << back.status();
     EXPECT_EQ(*back, key);
