@@ -11,7 +11,8 @@
 #
 # Debian's gRPC, protobuf, Abseil and SQLite are not instrumented. ASan and
 # UBSan do not need them to be. TSan does (it must see every lock), so its
-# build links a shim that tells TSan about absl::Mutex (tsan_absl_shim.cc)
+# build links a shim that tells TSan about absl::Mutex
+# (deploy/sanitizers/tsan_absl_mutex.cc)
 # and its suppressions cover the libraries' own internals only; see
 # deploy/sanitizers/tsan.supp for what is suppressed and why.
 set -euo pipefail
@@ -53,7 +54,7 @@ export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:report_error_type=1"
 export PR_TEST_STOP_SERVER=graceful
 # report_thread_leaks=0: gRPC leaves its own threads (timer, executor)
 # running at exit by design.
-export TSAN_OPTIONS="halt_on_error=1:report_thread_leaks=0:second_deadlock_stack=1:report_signal_unsafe=0:suppressions=$root/deploy/sanitizers/tsan.supp:print_suppressions=0"
+export TSAN_OPTIONS="halt_on_error=1:report_thread_leaks=0:second_deadlock_stack=1:suppressions=$root/deploy/sanitizers/tsan.supp:print_suppressions=0"
 
 if [[ ! -f $dir/build.ninja ]]; then
   # -O1: a sanitized run is several times slower than Release already; -O1
@@ -69,5 +70,6 @@ if [[ ! -f $dir/build.ninja ]]; then
 fi
 ninja -C "$dir" -j"${BUILD_JOBS:-2}"
 
-# Sanitized tests are slower: a longer per-test timeout than deploy/test.sh.
+# Sanitized tests are slower: a longer default timeout than deploy/test.sh
+# (for tests without a TIMEOUT of their own).
 ctest --test-dir "$dir" --output-on-failure -j2 --timeout 900 "$@"
