@@ -1,6 +1,6 @@
 // Writes the seed corpus of every fuzz target under the directory given as
 // the only argument (tests/fuzz/corpus in the repository):
-//   pr_fuzz_seeds tests/fuzz/corpus
+//   ninja -C build-fuzz pr_fuzz_seeds && build-fuzz/tests/fuzz/pr_fuzz_seeds tests/fuzz/corpus
 // The outputs are committed; rerun this after a format change.
 #include <cstdio>
 #include <filesystem>
