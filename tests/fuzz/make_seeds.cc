@@ -1,6 +1,6 @@
 // Writes the seed corpus of every fuzz target under the directory given as
 // the only argument (tests/fuzz/corpus in the repository):
-//   pr_fuzz_seeds tests/fuzz/corpus
+//   ninja -C build-fuzz pr_fuzz_seeds && build-fuzz/tests/fuzz/pr_fuzz_seeds tests/fuzz/corpus
 // The outputs are committed; rerun this after a format change.
 #include <cstdio>
 #include <filesystem>
@@ -76,12 +76,13 @@ int main(int argc, char** argv) {
         R"({"format":"policy-reuse/q-table","version":1,"q":[[1,2.5,-3e-7,0]]})");
 
   for (const char* key : {"omega1", "42", "p-00000000002a", "tiny-a"}) {
-    Write("page_token", std::string(key) + ".token", server::EncodePageToken("jobs", "state=1", key));
+    Write("page_token", std::string(key) + ".token",
+          server::EncodePageToken("jobs", "state=1", key));
   }
   Write("page_token", "not-base64.token", "v1:omega1");
 
-  for (const char* name :
-       {"domains/office", "policies/omega1", "policies/job-3", "jobs/1", "jobs/1234567", "omega4"}) {
+  for (const char* name : {"domains/office", "policies/omega1", "policies/job-3", "jobs/1",
+                           "jobs/1234567", "omega4"}) {
     std::string file(name);
     for (char& c : file) c = c == '/' ? '_' : c;
     Write("names", file + ".name", name);
