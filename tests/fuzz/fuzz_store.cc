@@ -48,12 +48,23 @@ void AddPolicy(server::Store& store, const std::string& id, const std::string& d
   Check(store.InsertPolicy(p, bytes), "inserting a policy");
 }
 
+// The store's directory, removed at exit (libFuzzer ends a timed run with
+// exit()), so that runs do not pile up in the temporary directory.
+std::string* directory = nullptr;
+
+void RemoveDirectory() {
+  std::error_code ec;
+  std::filesystem::remove_all(*directory, ec);
+}
+
 server::Store* Open() {
   std::string tmpl = (std::filesystem::temp_directory_path() / "prfuzz-XXXXXX").string();
   if (mkdtemp(tmpl.data()) == nullptr) {
     std::perror("fuzz store: mkdtemp");
     std::abort();
   }
+  directory = new std::string(tmpl);
+  std::atexit(RemoveDirectory);
   auto store = server::Store::Open(tmpl + "/library.db");
   Check(store.status(), "opening the store");
 

@@ -9,8 +9,8 @@
 
 namespace policy_reuse::fuzzing {
 
-// Opened once per process and never closed: a fuzz target runs until it is
-// killed, and the directory is in the system's temporary directory.
+// Opened once per process and never closed (a fuzz target runs until it
+// exits or is killed); its directory is removed at exit.
 server::Store& FuzzStore();
 
 }  // namespace policy_reuse::fuzzing
