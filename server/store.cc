@@ -188,17 +188,20 @@ absl::Status InsertPolicyRow(Connection& db, const pb::Policy& policy, const std
     return absl::AlreadyExistsError(
         absl::StrCat(policy.name(), " is reserved for the policy jobs/", *reserved, " will learn"));
   }
+  // The checksum is the store's to compute, from the bytes it stores.
+  pb::Policy meta = policy;
+  meta.set_checksum(QTableChecksum(q_binary));
   auto stmt = db.Prepare(
       "INSERT INTO policies(id, domain_id, goals_key, labels, meta, q_table, checksum)"
       " VALUES(?, ?, ?, ?, ?, ?, ?)");
   if (!stmt.ok()) return stmt.status();
-  absl::Status s = stmt->Bind(1, policy.name().substr(std::string("policies/").size()))
+  absl::Status s = stmt->Bind(1, id)
                        .Bind(2, policy.domain().substr(std::string("domains/").size()))
                        .Bind(3, GoalsKey(policy.task()))
                        .Bind(4, LabelsJson(policy.labels()))
-                       .BindBlob(5, policy.SerializeAsString())
+                       .BindBlob(5, meta.SerializeAsString())
                        .BindBlob(6, q_binary)
-                       .Bind(7, static_cast<int64_t>(policy.checksum()))
+                       .Bind(7, static_cast<int64_t>(meta.checksum()))
                        .Run();
   if (absl::IsAlreadyExists(s)) {
     return absl::AlreadyExistsError(absl::StrCat(policy.name(), " already exists"));

@@ -44,7 +44,6 @@ void AddPolicy(server::Store& store, const std::string& id, const std::string& d
   goal->set_x(goal_x);
   goal->set_y(goal_y);
   p.set_num_states(num_states);
-  p.set_checksum(Crc32(bytes));
   Check(store.InsertPolicy(p, bytes), "inserting a policy");
 }
 

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 
+#include "common/policy_codec.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "server/events.h"
@@ -169,6 +170,19 @@ TEST_F(StoreLifecycleTest, AFinishedJobNoLongerHoldsItsPolicyId) {
   ASSERT_TRUE(store_->DeletePolicy("kept").ok());
   // The id is free again once its policy is gone.
   EXPECT_TRUE(store_->InsertPolicy(policy, table).ok());
+}
+
+TEST_F(StoreLifecycleTest, TheStoreComputesThePolicyChecksumFromTheBytes) {
+  // Found by the job_spec fuzzer: a caller's stale checksum made the
+  // policy's table unreadable.
+  pb::Policy policy;
+  policy.set_name("policies/sum");
+  policy.set_domain("domains/office");
+  policy.set_checksum(12345);
+  const std::string table = EncodeQTableBinary(QTable(4));
+  ASSERT_TRUE(store_->InsertPolicy(policy, table).ok());
+  EXPECT_TRUE(store_->GetPolicyTable("sum").ok());
+  EXPECT_EQ(store_->GetPolicy("sum")->checksum(), QTableChecksum(table));
 }
 
 // A schema-1 database (as the previous release wrote it) with a queued job
