@@ -9,7 +9,9 @@
 // resumed after a restart goes on from its latest checkpoint, regenerating
 // (and dropping) the few events stored after it, so watchers see one
 // gapless sequence and the learned policy is bit for bit the one an
-// uninterrupted run learns. A graceful stop checkpoints before it leaves.
+// uninterrupted run learns. A graceful stop checkpoints on the way out when
+// a checkpoint can be taken within two trials (else the next start resumes
+// from the latest one).
 //
 // The job's end is one transaction (job_lifecycle.h, finish): the terminal
 // state change is always the job's last event, numbered after everything
