@@ -70,7 +70,14 @@ TEST(SoakTest, KilledAgainAndAgainLosesNothing) {
       static constexpr int kGoals[][2] = {{12, 15}, {10, 17}, {3, 3}, {5, 5}};
       const auto& goal = kGoals[rng() % 4];
       pb::JobSpec spec = OfficeSpec(goal[0], goal[1], 1000 + jobs.size());
-      spec.mutable_total_trials()->set_value(i == 0 ? 40000 : 4000);
+      spec.mutable_total_trials()->set_value(i == 0 ? 20000 : 4000);
+      if (i == 0) {
+        // Slow by construction (gamma 0: most trials run all H = 1000
+        // steps, seconds of work), so it is running when the crash comes
+        // whatever the machine's speed.
+        spec.mutable_horizon()->set_value(1000);
+        spec.mutable_gamma()->set_value(0);
+      }
       if (i == 2) spec.set_from_scratch(true);
       if (i == 1) spec.set_skip_library(true);
       pb::SubmitTaskRequest request;
