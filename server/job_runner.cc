@@ -320,19 +320,9 @@ absl::StatusOr<JobInputs> LoadInputs(Store& store, const pb::JobSpec& spec) {
   return inputs;
 }
 
-PolicyReuseConfig ConfigOf(const pb::JobSpec& spec) {
-  PolicyReuseConfig config;
-  config.learning = {spec.alpha().value(), spec.gamma().value(), spec.horizon().value()};
-  config.psi = spec.psi().value();
-  config.upsilon = spec.upsilon().value();
-  config.selection_trials = spec.selection_trials().value();
-  config.reuse_trials = spec.reuse_trials().value();
-  return config;
-}
-
-// The library entry for the table a job learned.
-pb::Policy LearnedPolicy(const pb::Job& job, const GreedyTest& test, const QTable& learned,
-                         const std::string& q_binary) {
+// The library entry for the table a job learned (the store adds its
+// checksum).
+pb::Policy LearnedPolicy(const pb::Job& job, const GreedyTest& test, const QTable& learned) {
   const pb::JobSpec& spec = job.spec();
   pb::Policy policy;
   policy.set_name(PolicyName(spec.policy_id()));
@@ -351,7 +341,6 @@ pb::Policy LearnedPolicy(const pb::Job& job, const GreedyTest& test, const QTabl
   lp->set_upsilon(spec.upsilon().value());
   policy.set_measured_gain(test.mean_gain);
   policy.set_num_states(learned.num_states());
-  policy.set_checksum(QTableChecksum(q_binary));
   *policy.mutable_create_time() = Now();
   return policy;
 }
@@ -365,7 +354,7 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
   if (!id.ok()) return;
   const pb::JobSpec& spec = job.spec();
   auto inputs = LoadInputs(store, spec);
-  const PolicyReuseConfig config = ConfigOf(spec);
+  const PolicyReuseConfig config = PolicyReuseConfigOf(spec);
   std::optional<Resume> resume;
   if (claimed.checkpoint) resume = DecodeCheckpoint(job, *claimed.checkpoint);
   if (resume && inputs.ok()) {
@@ -477,7 +466,7 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
         end(pb::SUCCEEDED, "", nullptr, nullptr);
       } else {
         const std::string q_binary = EncodeQTableBinary(result->learned);
-        const pb::Policy policy = LearnedPolicy(job, test, result->learned, q_binary);
+        const pb::Policy policy = LearnedPolicy(job, test, result->learned);
         r->set_learned_policy(policy.name());
         end(pb::SUCCEEDED, "", &policy, &q_binary);
       }

@@ -776,19 +776,36 @@ absl::Status ReleaseJobResources(Connection& db, int64_t id) {
   return absl::OkStatus();
 }
 
+// The sequence of a job's last stored event, 0 when it has none.
+absl::StatusOr<int64_t> StoredLastSequence(Connection& db, int64_t id) {
+  auto stmt = db.Prepare("SELECT COALESCE(MAX(seq), 0) FROM job_events WHERE job_id = ?");
+  if (!stmt.ok()) return stmt.status();
+  stmt->Bind(1, id);
+  if (auto r = stmt->Step(); !r.ok()) return r.status();
+  return stmt->ColumnInt(0);
+}
+
+// Ids of the jobs in `state`, in id order.
+absl::StatusOr<std::vector<int64_t>> IdsInState(Connection& db, pb::JobState state) {
+  std::vector<int64_t> ids;
+  auto stmt = db.Prepare("SELECT id FROM jobs WHERE state = ? ORDER BY id");
+  if (!stmt.ok()) return stmt.status();
+  stmt->Bind(1, static_cast<int64_t>(state));
+  if (auto s = ReadColumn(*stmt, ids); !s.ok()) return s;
+  return ids;
+}
+
 // The terminal event of a job ended outside its run (cancel, recovery):
 // numbered after everything stored, with the row updated to say so.
 absl::StatusOr<pb::JobEvent> EndEvent(Connection& db, pb::Job& job, int64_t id, pb::JobState state,
                                       absl::string_view reason) {
-  auto last = db.Prepare("SELECT COALESCE(MAX(seq), 0) FROM job_events WHERE job_id = ?");
+  auto last = StoredLastSequence(db, id);
   if (!last.ok()) return last.status();
-  last->Bind(1, id);
-  if (auto r = last->Step(); !r.ok()) return r.status();
   job.set_state(state);
   *job.mutable_end_time() = Now();
   pb::JobEvent event = StateEvent(state, reason);
   event.set_job(job.name());
-  event.set_sequence(last->ColumnInt(0) + 1);
+  event.set_sequence(*last + 1);
   job.set_last_sequence(event.sequence());
   return event;
 }
@@ -956,10 +973,10 @@ absl::StatusOr<Page<pb::Job>> Store::ListJobs(pb::JobState state, int page_size,
 absl::StatusOr<std::vector<int64_t>> Store::JobIdsInState(pb::JobState state) {
   std::vector<int64_t> ids;
   absl::Status s = Read([&](Connection& db) -> absl::Status {
-    auto stmt = db.Prepare("SELECT id FROM jobs WHERE state = ? ORDER BY id");
-    if (!stmt.ok()) return stmt.status();
-    stmt->Bind(1, static_cast<int64_t>(state));
-    return ReadColumn(*stmt, ids);
+    auto found = IdsInState(db, state);
+    if (!found.ok()) return found.status();
+    ids = *std::move(found);
+    return absl::OkStatus();
   });
   if (!s.ok()) return s;
   return ids;
@@ -1023,11 +1040,9 @@ absl::StatusOr<Store::ClaimedJob> Store::ClaimJob(int64_t id, const std::string&
     auto found = checkpoint->Step();
     if (!found.ok()) return found.status();
     if (*found) claimed.checkpoint = checkpoint->ColumnBlob(0);
-    auto last = db.Prepare("SELECT COALESCE(MAX(seq), 0) FROM job_events WHERE job_id = ?");
+    auto last = StoredLastSequence(db, id);
     if (!last.ok()) return last.status();
-    last->Bind(1, id);
-    if (auto r = last->Step(); !r.ok()) return r.status();
-    claimed.last_sequence = last->ColumnInt(0);
+    claimed.last_sequence = *last;
     claimed.job = std::move(job);
     return absl::OkStatus();
   });
@@ -1087,12 +1102,9 @@ absl::Status Store::FinishJob(const pb::Job& job, const JobLease& lease,
 absl::StatusOr<std::vector<int64_t>> Store::InterruptRunningJobs() {
   std::vector<int64_t> requeued;
   absl::Status s = Write([&](Connection& db) -> absl::Status {
-    std::vector<int64_t> running;
-    auto ids = db.Prepare("SELECT id FROM jobs WHERE state = ? ORDER BY id");
-    if (!ids.ok()) return ids.status();
-    ids->Bind(1, static_cast<int64_t>(pb::RUNNING));
-    if (auto r = ReadColumn(*ids, running); !r.ok()) return r;
-    for (const int64_t id : running) {
+    auto running = IdsInState(db, pb::RUNNING);
+    if (!running.ok()) return running.status();
+    for (const int64_t id : *running) {
       auto row = ReadJobRow(db, id);
       if (!row.ok()) return row.status();
       pb::Job job;
@@ -1124,18 +1136,15 @@ absl::StatusOr<std::vector<int64_t>> Store::InterruptRunningJobs() {
       requeued.push_back(id);
     }
     // Queued rows that do not parse would fail their claim; end them now.
-    std::vector<int64_t> queued;
-    auto q = db.Prepare("SELECT id FROM jobs WHERE state = ? ORDER BY id");
-    if (!q.ok()) return q.status();
-    q->Bind(1, static_cast<int64_t>(pb::QUEUED));
-    if (auto r = ReadColumn(*q, queued); !r.ok()) return r;
-    for (const int64_t id : queued) {
+    // (The jobs just re-queued parsed, so none of them is among these.)
+    auto queued = IdsInState(db, pb::QUEUED);
+    if (!queued.ok()) return queued.status();
+    for (const int64_t id : *queued) {
       auto row = ReadJobRow(db, id);
       if (!row.ok()) return row.status();
       pb::Job job;
       if (ParseJobData(id, row->data, &job)) continue;
       if (auto m = MarkDamaged(db, id, *row); !m.ok()) return m;
-      requeued.erase(std::remove(requeued.begin(), requeued.end(), id), requeued.end());
     }
     return absl::OkStatus();
   });
@@ -1225,11 +1234,9 @@ absl::StatusOr<std::vector<pb::JobEvent>> Store::ReadEvents(int64_t job_id, int6
 absl::StatusOr<int64_t> Store::LastSequence(int64_t job_id) {
   int64_t last = 0;
   absl::Status s = Read([&](Connection& db) -> absl::Status {
-    auto stmt = db.Prepare("SELECT COALESCE(MAX(seq), 0) FROM job_events WHERE job_id = ?");
-    if (!stmt.ok()) return stmt.status();
-    stmt->Bind(1, job_id);
-    if (auto r = stmt->Step(); !r.ok()) return r.status();
-    last = stmt->ColumnInt(0);
+    auto found = StoredLastSequence(db, job_id);
+    if (!found.ok()) return found.status();
+    last = *found;
     return absl::OkStatus();
   });
   if (!s.ok()) return s;

@@ -265,4 +265,14 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
   return spec;
 }
 
+PolicyReuseConfig PolicyReuseConfigOf(const pb::JobSpec& spec) {
+  PolicyReuseConfig config;
+  config.learning = {spec.alpha().value(), spec.gamma().value(), spec.horizon().value()};
+  config.psi = spec.psi().value();
+  config.upsilon = spec.upsilon().value();
+  config.selection_trials = spec.selection_trials().value();
+  config.reuse_trials = spec.reuse_trials().value();
+  return config;
+}
+
 }  // namespace policy_reuse::server

@@ -9,6 +9,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "common/grid_map.h"
+#include "common/policy_reuse.h"
 #include "common/q_table.h"
 #include "common/task.h"
 #include "policyreuse/v1/policy_reuse.pb.h"
@@ -70,6 +71,10 @@ absl::StatusOr<QTable> QTableFromProto(absl::string_view field, const pb::QTable
 // limits.max_job_memory_bytes.
 absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& spec, Store& store,
                                              const JobLimits& limits = {});
+
+// The core's configuration for a normalized spec: what the job runs, and
+// what a spec that NormalizeJobSpec accepted must pass.
+PolicyReuseConfig PolicyReuseConfigOf(const pb::JobSpec& spec);
 
 }  // namespace policy_reuse::server
 

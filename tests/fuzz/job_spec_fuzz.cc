@@ -68,12 +68,7 @@ void CheckRunnable(const pb::JobSpec& spec, Store& store) {
     tables.push_back(*std::move(q));
   }
 
-  PolicyReuseConfig config;
-  config.learning = {spec.alpha().value(), spec.gamma().value(), spec.horizon().value()};
-  config.psi = spec.psi().value();
-  config.upsilon = spec.upsilon().value();
-  config.selection_trials = spec.selection_trials().value();
-  config.reuse_trials = spec.reuse_trials().value();
+  const PolicyReuseConfig config = PolicyReuseConfigOf(spec);
   FUZZ_CHECK(ValidatePolicyReuse(config, static_cast<int>(tables.size()), env->num_states()).ok());
   if (tables.empty()) {
     FUZZ_CHECK(MakeExplorer(config.scratch_strategy).ok());
