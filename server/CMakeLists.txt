@@ -1,26 +1,34 @@
 # The service: adapts the learning core to gRPC and SQLite.
 
-# The private checkpoint record (not part of the API).
-set(PR_CHECKPOINT_PROTO ${CMAKE_CURRENT_SOURCE_DIR}/job_checkpoint.proto)
-set(PR_CHECKPOINT_GEN ${CMAKE_CURRENT_BINARY_DIR}/gen)
-add_custom_command(
-  OUTPUT ${PR_CHECKPOINT_GEN}/server/job_checkpoint.pb.cc ${PR_CHECKPOINT_GEN}/server/job_checkpoint.pb.h
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${PR_CHECKPOINT_GEN}
-  COMMAND protobuf::protoc
-  ARGS --proto_path=${PROJECT_SOURCE_DIR} --proto_path=${PROJECT_SOURCE_DIR}/proto
-       --cpp_out=${PR_CHECKPOINT_GEN} ${PR_CHECKPOINT_PROTO}
-  DEPENDS ${PR_CHECKPOINT_PROTO}
-  COMMENT "Generating C++ from job_checkpoint.proto")
-add_library(pr_checkpoint_proto ${PR_CHECKPOINT_GEN}/server/job_checkpoint.pb.cc)
-target_include_directories(pr_checkpoint_proto PUBLIC ${PR_CHECKPOINT_GEN})
-target_link_libraries(pr_checkpoint_proto PUBLIC pr_proto)
-set_target_properties(pr_checkpoint_proto PROPERTIES CXX_CLANG_TIDY "")
-target_compile_options(pr_checkpoint_proto PRIVATE -w)
+# The server's private records (not part of the API): a job's checkpoint
+# and the form its events are stored in.
+set(PR_INTERNAL_GEN ${CMAKE_CURRENT_BINARY_DIR}/gen)
+set(PR_INTERNAL_SOURCES)
+foreach(name job_checkpoint event_batch)
+  set(proto ${CMAKE_CURRENT_SOURCE_DIR}/${name}.proto)
+  add_custom_command(
+    OUTPUT ${PR_INTERNAL_GEN}/server/${name}.pb.cc ${PR_INTERNAL_GEN}/server/${name}.pb.h
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${PR_INTERNAL_GEN}
+    COMMAND protobuf::protoc
+    ARGS --proto_path=${PROJECT_SOURCE_DIR} --proto_path=${PROJECT_SOURCE_DIR}/proto
+         --cpp_out=${PR_INTERNAL_GEN} ${proto}
+    DEPENDS ${proto}
+    COMMENT "Generating C++ from ${name}.proto")
+  list(APPEND PR_INTERNAL_SOURCES ${PR_INTERNAL_GEN}/server/${name}.pb.cc)
+endforeach()
+add_library(pr_internal_proto ${PR_INTERNAL_SOURCES})
+target_include_directories(pr_internal_proto PUBLIC ${PR_INTERNAL_GEN})
+target_link_libraries(pr_internal_proto PUBLIC pr_proto)
+set_target_properties(pr_internal_proto PROPERTIES CXX_CLANG_TIDY "")
+target_compile_options(pr_internal_proto PRIVATE -w)
 
 add_library(pr_server
   auth.cc
   call_tracker.cc
+  event_batch.cc
+  event_wire.cc
   events.cc
+  executor.cc
   job_lifecycle.cc
   health_service.cc
   idle_streams.cc
@@ -36,13 +44,15 @@ add_library(pr_server
   sqlite.cc
   store.cc
   validation.cc
+  watch_reactor.cc
   watcher_limits.cc
 )
 target_include_directories(pr_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pr_server
   PUBLIC pr_core pr_proto PkgConfig::SQLITE3 absl::synchronization absl::time absl::status
          absl::statusor absl::strings absl::random_random absl::str_format
-  PRIVATE nlohmann_json::nlohmann_json pr_checkpoint_proto
+  PRIVATE nlohmann_json::nlohmann_json
+  PUBLIC pr_internal_proto
 )
 
 add_executable(prserver main.cc)

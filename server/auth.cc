@@ -41,7 +41,7 @@ absl::Status AddToken(absl::string_view raw, absl::string_view source,
 
 Authenticator::Authenticator(std::vector<std::string> tokens) : tokens_(std::move(tokens)) {}
 
-grpc::Status Authenticator::Check(const grpc::ServerContext& context) const {
+grpc::Status Authenticator::Check(const grpc::ServerContextBase& context) const {
   if (tokens_.empty()) return grpc::Status::OK;
   const auto& metadata = context.client_metadata();
   const auto it = metadata.find("authorization");

@@ -31,7 +31,7 @@ class Authenticator {
   // one of the tokens; UNAUTHENTICATED otherwise. The comparison takes the
   // same time wherever the first differing byte is, so response times do
   // not reveal a token's prefix.
-  grpc::Status Check(const grpc::ServerContext& context) const;
+  grpc::Status Check(const grpc::ServerContextBase& context) const;
 
  private:
   std::vector<std::string> tokens_;

@@ -39,22 +39,30 @@ class EventSink {
         lease_(std::move(lease)),
         stored_(stored),
         next_(next),
-        options_(options) {}
+        options_(options),
+        pending_(stored + 1) {}
 
   // Numbers an event of the deterministic run. One whose number is already
   // stored (a resumed job regenerating what it had written) is dropped.
   void Emit(pb::JobEvent event) {
-    const int64_t sequence = next_++;
-    if (sequence <= stored_) return;
-    Stamp(event, sequence);
-    pending_.push_back(std::move(event));
+    if (next_++ <= stored_) return;
+    *event.mutable_time() = Now();
+    pending_.Append(std::move(event));
+  }
+  // The same for a trial, stamped `now`.
+  void EmitTrial(EventBatch::Trial trial, absl::Time now) {
+    if (next_++ <= stored_) return;
+    trial.time = now;
+    pending_.AppendTrial(trial);
   }
 
   // Numbers an event of the job's end: after every stored and pending one,
   // so the terminal event is always the last, even in a run cancelled before
   // it caught up with its stored events.
   void EmitFinal(pb::JobEvent event) {
-    Stamp(event, LastNumber() + 1 + static_cast<int64_t>(final_.size()));
+    event.set_job(job_.name());
+    event.set_sequence(pending_.last_sequence() + 1 + static_cast<int64_t>(final_.size()));
+    *event.mutable_time() = Now();
     final_.push_back(std::move(event));
   }
   void DropFinal() { final_.clear(); }
@@ -63,11 +71,11 @@ class EventSink {
   bool caught_up() const { return next_ > stored_; }
   int64_t last_emitted() const { return next_ - 1; }
 
-  // Stores pending events when enough have gathered or enough time passed.
-  // Sets *cancel_requested when a cancel was recorded in the store.
-  absl::Status MaybeFlush(bool* cancel_requested) {
-    if (static_cast<int>(pending_.size()) < options_.event_batch &&
-        absl::Now() - last_flush_ < options_.flush_interval) {
+  // Stores pending events when enough have gathered or, as of `now`, enough
+  // time passed. Sets *cancel_requested when a cancel was recorded in the
+  // store.
+  absl::Status MaybeFlush(bool* cancel_requested, absl::Time now) {
+    if (pending_.size() < options_.event_batch && now - last_flush_ < options_.flush_interval) {
       return absl::OkStatus();
     }
     return Flush(cancel_requested);
@@ -79,11 +87,12 @@ class EventSink {
   absl::Status Flush(bool* cancel_requested, const std::string* checkpoint = nullptr) {
     last_flush_ = absl::Now();
     if (pending_.empty() && checkpoint == nullptr) return absl::OkStatus();
-    job_.set_last_sequence(LastNumber());
-    auto cancel = store_.RecordProgress(job_, lease_, pending_, checkpoint, LastNumber());
+    job_.set_last_sequence(pending_.last_sequence());
+    auto cancel =
+        store_.RecordProgress(job_, lease_, pending_, checkpoint, pending_.last_sequence());
     if (!cancel.ok()) return cancel.status();
     *cancel_requested = *cancel;
-    Publish(pending_);
+    Publish();
     return absl::OkStatus();
   }
 
@@ -91,31 +100,24 @@ class EventSink {
   // its terminal state and, when given, the learned policy. Nothing is
   // published or kept when it fails.
   absl::Status Finish(const pb::Policy* policy, const std::string* q_binary) {
-    std::vector<pb::JobEvent> events = pending_;
-    events.insert(events.end(), final_.begin(), final_.end());
-    job_.set_last_sequence(events.empty() ? stored_ : events.back().sequence());
+    EventBatch events = pending_;
+    for (const pb::JobEvent& e : final_) events.Append(e);
+    job_.set_last_sequence(events.last_sequence());
     absl::Status s = store_.FinishJob(job_, lease_, events, policy, q_binary);
     if (s.ok()) {
-      Publish(events);
+      pending_ = std::move(events);
+      Publish();
       final_.clear();
     }
     return s;
   }
 
  private:
-  int64_t LastNumber() const { return pending_.empty() ? stored_ : pending_.back().sequence(); }
-
-  void Stamp(pb::JobEvent& event, int64_t sequence) const {
-    event.set_job(job_.name());
-    event.set_sequence(sequence);
-    *event.mutable_time() = Now();
-  }
-
-  void Publish(const std::vector<pb::JobEvent>& events) {
-    if (events.empty()) return;
-    stream_.Publish(events);
-    stored_ = events.back().sequence();
-    pending_.clear();
+  void Publish() {
+    if (pending_.empty()) return;
+    stored_ = pending_.last_sequence();
+    stream_.Publish(std::make_shared<const EventBatch>(std::move(pending_)));
+    pending_ = EventBatch(stored_ + 1);
   }
 
   Store& store_;
@@ -125,7 +127,7 @@ class EventSink {
   int64_t stored_;  // Last sequence in the store.
   int64_t next_;    // Of the next deterministic event.
   const RunnerOptions& options_;
-  std::vector<pb::JobEvent> pending_;
+  EventBatch pending_;  // Events stored_ + 1 ...
   std::vector<pb::JobEvent> final_;
   absl::Time last_flush_ = absl::Now();
 };
@@ -181,27 +183,27 @@ class JobObserver final : public PolicyReuseObserver {
 
   bool OnTrial(ReusePhase phase, int candidate, int trial, int phase_trial,
                const TrialOutcome& outcome) override {
+    EventBatch::Trial t;
+    t.gain_sum_before = gain_sum_;
     gain_sum_ += outcome.gain;
-    pb::JobEvent e;
-    pb::TrialEvent* t = e.mutable_trial();
-    t->set_phase(ToProto(phase));
-    if (candidate >= 0) t->set_candidate_policy(job_.spec().candidate_policies(candidate));
-    t->set_trial(trial + 1);
-    t->set_phase_trial(phase_trial + 1);
-    t->set_gain(outcome.gain);
-    t->set_average_gain(gain_sum_ / (trial + 1));
-    t->set_steps(outcome.steps);
-    t->set_reached_goal(outcome.reached_goal);
-    t->set_total_trials(job_.spec().total_trials().value());
+    t.phase = ToProto(phase);
+    if (candidate >= 0) t.candidate_policy = job_.spec().candidate_policies(candidate);
+    t.trial = trial + 1;
+    t.phase_trial = phase_trial + 1;
+    t.total_trials = job_.spec().total_trials().value();
+    t.gain = outcome.gain;
+    t.steps = outcome.steps;
+    t.reached_goal = outcome.reached_goal;
     pb::JobProgress* p = job_.mutable_progress();
     // Progress never moves backwards, also while a resumed run catches up.
-    if (trial + 1 > p->trials_done()) {
-      p->set_trials_done(trial + 1);
-      p->set_phase(t->phase());
-      p->set_average_gain(t->average_gain());
+    if (t.trial > p->trials_done()) {
+      p->set_trials_done(t.trial);
+      p->set_phase(t.phase);
+      p->set_average_gain(RunningAverage(gain_sum_, t.trial));
     }
-    sink_.Emit(std::move(e));
-    if (!Check(sink_.MaybeFlush(&cancel_requested_)) || !error_.ok()) return false;
+    const absl::Time now = absl::Now();
+    sink_.EmitTrial(t, now);
+    if (!Check(sink_.MaybeFlush(&cancel_requested_, now)) || !error_.ok()) return false;
     if (cancelled()) return false;
     if (control_.stop != nullptr && control_.stop->load()) {
       // Stopping: take a checkpoint at the next boundary where one can be
@@ -367,7 +369,9 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
     }
   }
 
-  std::shared_ptr<JobStream> stream = streams.Create(*id, claimed.last_sequence);
+  std::shared_ptr<JobStream> stream = streams.Open(*id, job.name(), claimed.last_sequence);
+  // Tells watchers of the queued job that the claim's event is stored.
+  stream->Advance(claimed.last_sequence);
   EventSink sink(store, *stream, job, claimed.lease,
                  resume ? resume->stored.sequence() + 1 : kFirstRunEvent, claimed.last_sequence,
                  options);
@@ -376,6 +380,7 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
   // meanwhile and to FAILED when the policy's id is taken, and retries what
   // may pass (a busy or full disk). A job whose end cannot be stored stays
   // RUNNING in the store, to be resumed at the next start.
+  bool ended = false;
   const auto end = [&](pb::JobState state, std::string reason, const pb::Policy* policy,
                        const std::string* q_binary) {
     for (int retries = 0;;) {
@@ -390,7 +395,10 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
       }
       sink.EmitFinal(StateEvent(state, reason));
       const absl::Status s = sink.Finish(policy, q_binary);
-      if (s.ok()) return;
+      if (s.ok()) {
+        ended = true;
+        return;
+      }
       sink.DropFinal();
       if (absl::IsAborted(s)) {
         LogWarning(absl::StrCat(job.name(), ": stale run stops: ", s.message()));
@@ -472,8 +480,10 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
       }
     }
   }
-  stream->Finish();
-  streams.Remove(*id);
+  // A job left RUNNING (shutdown, a stale run) keeps its watchers until the
+  // server ends their calls.
+  if (ended) stream->Finish(job.last_sequence());
+  streams.Remove(*id, stream.get());
 }
 
 }  // namespace policy_reuse::server

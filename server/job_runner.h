@@ -37,8 +37,9 @@ struct RunnerOptions {
   // A checkpoint at most this many trials, or this long, after the last.
   int checkpoint_trials = 20000;
   absl::Duration checkpoint_interval = absl::Seconds(10);
-  // Events are committed in batches of this many, or this often.
-  int event_batch = 256;
+  // Events are committed (and published) in batches of this many, or this
+  // often: a row of the store per batch (event_batch.h).
+  int64_t event_batch = 4096;
   absl::Duration flush_interval = absl::Milliseconds(50);
 };
 

@@ -1,59 +1,117 @@
 #include "server/job_stream.h"
 
+#include <algorithm>
 #include <utility>
 
 namespace policy_reuse::server {
 
-void JobStream::Publish(const std::vector<policyreuse::v1::JobEvent>& events) {
-  if (events.empty()) return;
-  std::vector<EventPtr> shared;
-  shared.reserve(events.size());
-  for (const auto& e : events)
-    shared.push_back(std::make_shared<const policyreuse::v1::JobEvent>(e));
-  absl::MutexLock lock(&mu_);
-  for (auto& e : shared) events_.push_back(std::move(e));
-  last_ = events.back().sequence();
-  while (events_.size() > window_) events_.pop_front();
+int64_t JobStream::LastLocked() const {
+  return window_.empty() ? base_ : std::max(base_, window_.back()->last_sequence());
 }
 
-void JobStream::Finish() {
-  absl::MutexLock lock(&mu_);
-  finished_ = true;
+std::vector<JobStream::Waker> JobStream::TakeWakers() {
+  std::vector<Waker> wakers;
+  wakers.reserve(wakers_.size());
+  for (auto& [token, wake] : wakers_) wakers.push_back(std::move(wake));
+  wakers_.clear();
+  return wakers;
+}
+
+void JobStream::Publish(std::shared_ptr<const EventBatch> batch) {
+  if (batch->empty()) return;
+  auto chunk = std::make_shared<const WireChunk>(job_name_, std::move(batch));
+  std::vector<Waker> wakers;
+  {
+    absl::MutexLock lock(&mu_);
+    window_size_ += chunk->last_sequence() - chunk->first_sequence() + 1;
+    window_.push_back(std::move(chunk));
+    while (window_.size() > 1 && window_size_ > window_events_) {
+      window_size_ -= window_.front()->last_sequence() - window_.front()->first_sequence() + 1;
+      window_.pop_front();
+    }
+    wakers = TakeWakers();
+  }
+  for (Waker& wake : wakers) wake();
+}
+
+void JobStream::Advance(int64_t stored_last) {
+  std::vector<Waker> wakers;
+  {
+    absl::MutexLock lock(&mu_);
+    if (stored_last <= base_) return;
+    base_ = stored_last;
+    wakers = TakeWakers();
+  }
+  for (Waker& wake : wakers) wake();
+}
+
+void JobStream::Finish(int64_t stored_last) {
+  std::vector<Waker> wakers;
+  {
+    absl::MutexLock lock(&mu_);
+    base_ = std::max(base_, stored_last);
+    finished_ = true;
+    wakers = TakeWakers();
+  }
+  for (Waker& wake : wakers) wake();
+}
+
+void JobStream::WakeAll() {
+  std::vector<Waker> wakers;
+  {
+    absl::MutexLock lock(&mu_);
+    wakers = TakeWakers();
+  }
+  for (Waker& wake : wakers) wake();
 }
 
 int64_t JobStream::last_sequence() const {
   absl::MutexLock lock(&mu_);
-  return last_;
+  return LastLocked();
 }
 
-JobStream::Batch JobStream::Next(int64_t after, size_t max, absl::Duration timeout) {
+JobStream::View JobStream::Read(int64_t after, size_t max_chunks) const {
   absl::MutexLock lock(&mu_);
-  const auto ready = [this, after]()
-                         ABSL_SHARED_LOCKS_REQUIRED(mu_) { return last_ > after || finished_; };
-  mu_.AwaitWithTimeout(absl::Condition(&ready), timeout);
-  Batch batch;
-  if (after >= last_) {
-    batch.finished = finished_;
-    return batch;
+  View view;
+  if (after >= LastLocked()) {
+    view.finished = finished_;
+    return view;
   }
-  const int64_t first_held = events_.empty() ? last_ + 1 : events_.front()->sequence();
-  if (after + 1 < first_held) {
-    batch.read_store = true;
-    return batch;
+  // The window, when it holds after + 1; else the store has it.
+  if (window_.empty() || after + 1 < window_.front()->first_sequence() ||
+      after >= window_.back()->last_sequence()) {
+    view.read_store = true;
+    return view;
   }
-  for (auto it = events_.begin() + (after + 1 - first_held);
-       it != events_.end() && batch.events.size() < max; ++it) {
-    batch.events.push_back(*it);
-  }
-  batch.finished = finished_ && batch.events.empty();
-  return batch;
+  // Chunks are in order: find the one holding after + 1.
+  auto it = std::partition_point(window_.begin(), window_.end(),
+                                 [after](const auto& c) { return c->last_sequence() <= after; });
+  for (; it != window_.end() && view.chunks.size() < max_chunks; ++it) view.chunks.push_back(*it);
+  return view;
 }
 
-std::shared_ptr<JobStream> StreamRegistry::Create(int64_t job_id, int64_t last_sequence) {
-  auto stream = std::make_shared<JobStream>(last_sequence);
+uint64_t JobStream::WaitAfter(int64_t after, Waker wake) {
   absl::MutexLock lock(&mu_);
-  streams_[job_id] = stream;
-  Touch(job_id);
+  if (after < LastLocked() || finished_) return 0;
+  const uint64_t token = next_token_++;
+  wakers_.emplace(token, std::move(wake));
+  return token;
+}
+
+void JobStream::CancelWait(uint64_t token) {
+  Waker dropped;  // Destroyed outside the lock: it may own its watcher.
+  absl::MutexLock lock(&mu_);
+  auto it = wakers_.find(token);
+  if (it == wakers_.end()) return;
+  dropped = std::move(it->second);
+  wakers_.erase(it);
+}
+
+std::shared_ptr<JobStream> StreamRegistry::Open(int64_t job_id, const std::string& job_name,
+                                                int64_t stored_last) {
+  absl::MutexLock lock(&mu_);
+  std::shared_ptr<JobStream>& stream = streams_[job_id];
+  if (stream == nullptr) stream = std::make_shared<JobStream>(job_name, stored_last);
   return stream;
 }
 
@@ -63,47 +121,34 @@ std::shared_ptr<JobStream> StreamRegistry::Find(int64_t job_id) const {
   return it == streams_.end() ? nullptr : it->second;
 }
 
-void StreamRegistry::Remove(int64_t job_id) {
+void StreamRegistry::Remove(int64_t job_id, const JobStream* stream) {
+  std::shared_ptr<JobStream> removed;  // Released outside the lock.
   absl::MutexLock lock(&mu_);
-  streams_.erase(job_id);
+  auto it = streams_.find(job_id);
+  if (it == streams_.end() || it->second.get() != stream) return;
+  removed = std::move(it->second);
+  streams_.erase(it);
 }
 
-uint64_t StreamRegistry::Generation() const {
-  absl::MutexLock lock(&mu_);
-  return generation_;
-}
-
-void StreamRegistry::Touch(int64_t job_id) {
-  if (touched_.size() >= 1024 && touched_.count(job_id) == 0) touched_.clear();
-  touched_[job_id] = ++generation_;
-  changed_.SignalAll();
-}
-
-std::shared_ptr<JobStream> StreamRegistry::WaitFor(int64_t job_id, uint64_t since,
-                                                   absl::Duration timeout) {
-  const absl::Time deadline = absl::Now() + timeout;
-  absl::MutexLock lock(&mu_);
-  for (;;) {
-    if (auto it = streams_.find(job_id); it != streams_.end()) return it->second;
-    if (all_woken_ > since) return nullptr;
-    if (auto it = touched_.find(job_id); it != touched_.end() && it->second > since) return nullptr;
-    if (changed_.WaitWithDeadline(&mu_, deadline)) {
-      // Timed out; the stream may still have appeared just now.
-      auto it = streams_.find(job_id);
-      return it == streams_.end() ? nullptr : it->second;
-    }
+void StreamRegistry::Finish(int64_t job_id, int64_t stored_last) {
+  std::shared_ptr<JobStream> stream;
+  {
+    absl::MutexLock lock(&mu_);
+    auto it = streams_.find(job_id);
+    if (it == streams_.end()) return;
+    stream = std::move(it->second);
+    streams_.erase(it);
   }
-}
-
-void StreamRegistry::Wake(int64_t job_id) {
-  absl::MutexLock lock(&mu_);
-  Touch(job_id);
+  stream->Finish(stored_last);
 }
 
 void StreamRegistry::WakeAll() {
-  absl::MutexLock lock(&mu_);
-  all_woken_ = ++generation_;
-  changed_.SignalAll();
+  std::vector<std::shared_ptr<JobStream>> all;
+  {
+    absl::MutexLock lock(&mu_);
+    for (const auto& [id, stream] : streams_) all.push_back(stream);
+  }
+  for (const auto& stream : all) stream->WakeAll();
 }
 
 }  // namespace policy_reuse::server

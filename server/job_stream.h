@@ -1,103 +1,124 @@
-// The live events of running jobs, shared between the job that produces them
-// and the clients that watch it.
+// The live events of jobs that have not ended, shared between the job that
+// produces them and the clients that watch it.
 //
-// A job commits its events to the store in small batches and then publishes
-// each batch here, so every event a watcher sees is already durable. The
-// stream keeps only a bounded window of recent events; a watcher that has
-// fallen behind the window reads the rest back from the store. So a slow
-// watcher costs the job nothing and memory stays bounded however long the
-// job runs.
+// A job commits its events to the store in batches and then publishes each
+// batch here, so every event a watcher sees is already durable. The stream
+// keeps only a bounded window of recent batches; a watcher that has fallen
+// behind the window reads the rest back from the store. So a slow watcher
+// costs the job nothing and memory stays bounded however long the job runs.
+//
+// Watchers do not poll and hold no thread while they wait: a watcher with
+// nothing to send leaves a waker (WaitAfter), which the next change calls
+// once. Wakers run on the thread that made the change (often the job's), so
+// they must only hand work elsewhere (see watch_reactor.h).
+//
+// Thread-safety: every method may be called from any thread.
 #ifndef POLICY_REUSE_SERVER_JOB_STREAM_H_
 #define POLICY_REUSE_SERVER_JOB_STREAM_H_
 
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "absl/base/thread_annotations.h"
 #include "absl/synchronization/mutex.h"
-#include "absl/time/time.h"
-#include "policyreuse/v1/policy_reuse.pb.h"
+#include "server/event_batch.h"
+#include "server/event_wire.h"
 
 namespace policy_reuse::server {
 
+// Events a stream keeps for watchers that are nearly caught up, by default.
+inline constexpr int64_t kDefaultStreamWindowEvents = 1 << 16;
+
 class JobStream {
  public:
-  // `last_sequence`: the last event already in the store.
-  explicit JobStream(int64_t last_sequence, size_t window = 4096)
-      : window_(window), last_(last_sequence) {}
+  // `stored_last`: the last event already in the store.
+  JobStream(std::string job_name, int64_t stored_last,
+            int64_t window_events = kDefaultStreamWindowEvents)
+      : job_name_(std::move(job_name)), window_events_(window_events), base_(stored_last) {}
 
-  // Appends committed events, numbered from last_sequence() + 1 on.
-  void Publish(const std::vector<policyreuse::v1::JobEvent>& events);
-  // No more events will come.
-  void Finish();
+  const std::string& job_name() const { return job_name_; }
 
-  // Events are shared, immutable, so handing a batch to a watcher copies
-  // pointers only and the job's Publish never waits behind a long copy.
-  using EventPtr = std::shared_ptr<const policyreuse::v1::JobEvent>;
+  // --- The producer: the job's runner, or whoever ends a job ---
 
-  struct Batch {
-    std::vector<EventPtr> events;
-    bool read_store = false;  // Events after `after` have left the window.
-    bool finished = false;    // And none are left to send.
+  // Appends a committed batch; it must follow the events published so far.
+  void Publish(std::shared_ptr<const EventBatch> batch);
+  // Events up to `stored_last` are in the store, also those written without
+  // being published (the claim's RUNNING event, a cancel's end).
+  void Advance(int64_t stored_last);
+  // The job has ended and its events, up to `stored_last`, are all stored.
+  void Finish(int64_t stored_last);
+  // Calls every waker, for a change outside the stream (shutdown).
+  void WakeAll();
+
+  // --- Watchers ---
+
+  struct View {
+    // Chunks holding the events after `after`, in order (the first may
+    // begin before after + 1).
+    std::vector<std::shared_ptr<const WireChunk>> chunks;
+    // The next events are not in the window: read them from the store.
+    bool read_store = false;
+    // None will come: the job ended and `after` is its last event.
+    bool finished = false;
   };
-  // Events after `after` (at most `max`), waiting up to `timeout` for one.
-  Batch Next(int64_t after, size_t max, absl::Duration timeout);
+  // What there is after `after`: at most `max_chunks` chunks.
+  View Read(int64_t after, size_t max_chunks) const;
+
+  using Waker = std::function<void()>;
+  // When Read(after) would give nothing (no chunks, nothing to read from the
+  // store, not finished), keeps `wake` to be called once at the next change
+  // and returns a token for CancelWait; otherwise returns 0 and drops it.
+  uint64_t WaitAfter(int64_t after, Waker wake);
+  // Drops a waker that has not been called yet.
+  void CancelWait(uint64_t token);
 
   int64_t last_sequence() const;
 
  private:
-  const size_t window_;
+  // Takes the wakers, to call them outside the lock.
+  std::vector<Waker> TakeWakers() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  int64_t LastLocked() const ABSL_SHARED_LOCKS_REQUIRED(mu_);
+
+  const std::string job_name_;
+  const int64_t window_events_;
   mutable absl::Mutex mu_;
-  std::deque<EventPtr> events_ ABSL_GUARDED_BY(mu_);
-  int64_t last_ ABSL_GUARDED_BY(mu_);
+  std::deque<std::shared_ptr<const WireChunk>> window_ ABSL_GUARDED_BY(mu_);
+  int64_t window_size_ ABSL_GUARDED_BY(mu_) = 0;  // Events in window_.
+  int64_t base_ ABSL_GUARDED_BY(mu_);             // Events up to it are stored.
   bool finished_ ABSL_GUARDED_BY(mu_) = false;
+  uint64_t next_token_ ABSL_GUARDED_BY(mu_) = 1;
+  std::map<uint64_t, Waker> wakers_ ABSL_GUARDED_BY(mu_);
 };
 
-// The streams of the jobs running now, by job id.
+// The streams of the jobs that have not ended, by job id.
 //
-// Watchers of a job that has not started yet wait here (WaitFor) instead of
-// polling the store: they sleep on a condition variable, costing no CPU,
-// until the job's stream is created, someone calls Wake(job_id) (a cancel,
-// which ends a queued job without a stream) or WakeAll() (shutdown), or
-// their timeout passes.
+// A stream exists while its job runs, and also while anyone watches a job
+// that is queued: its watchers wait on it, costing nothing, until the job
+// starts or ends. Whoever ends a job Finishes and Removes its stream.
 //
 // Thread-safety: every method may be called from any thread.
 class StreamRegistry {
  public:
-  std::shared_ptr<JobStream> Create(int64_t job_id, int64_t last_sequence);
-  // Null when the job is not running: its events are all in the store.
+  // The job's stream, created if there is none. `stored_last` (the job's
+  // last stored event) is used only when creating it.
+  std::shared_ptr<JobStream> Open(int64_t job_id, const std::string& job_name, int64_t stored_last);
+  // Null when there is none.
   std::shared_ptr<JobStream> Find(int64_t job_id) const;
-  void Remove(int64_t job_id);
-
-  // A counter that every Create, Wake and WakeAll advances. Read it before
-  // looking at the store, then pass it to WaitFor: a change in between
-  // ends the wait at once, so none is missed.
-  uint64_t Generation() const;
-  // Waits until the job's stream exists, or the job was created (its
-  // stream may already be gone again) or woken after `since`, or WakeAll
-  // was called after `since`, or `timeout` passed. Returns the stream if it
-  // exists, else null (the caller then re-reads the store).
-  std::shared_ptr<JobStream> WaitFor(int64_t job_id, uint64_t since, absl::Duration timeout);
-  // Ends the WaitFor calls for `job_id` now.
-  void Wake(int64_t job_id);
-  // Ends every WaitFor call now.
+  // Forgets the job's stream if it is `stream`.
+  void Remove(int64_t job_id, const JobStream* stream);
+  // Finishes and forgets the job's stream, if any: the job ended outside a
+  // run (a queued job cancelled) with its last event `stored_last`.
+  void Finish(int64_t job_id, int64_t stored_last);
+  // Calls every waker of every stream (shutdown).
   void WakeAll();
 
  private:
-  // Records that `job_id` changed, waking its waiters.
-  void Touch(int64_t job_id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
-
   mutable absl::Mutex mu_;
-  absl::CondVar changed_;
-  uint64_t generation_ ABSL_GUARDED_BY(mu_) = 0;
-  // Job -> generation of its latest Create or Wake. Bounded: past 1024
-  // jobs the old entries go; a waiter whose entry went merely waits out
-  // its timeout.
-  std::map<int64_t, uint64_t> touched_ ABSL_GUARDED_BY(mu_);
-  uint64_t all_woken_ ABSL_GUARDED_BY(mu_) = 0;
   std::map<int64_t, std::shared_ptr<JobStream>> streams_ ABSL_GUARDED_BY(mu_);
 };
 

@@ -75,6 +75,11 @@ ABSL_FLAG(int64_t, max_job_memory_bytes, policy_reuse::server::kDefaultMaxJobMem
 ABSL_FLAG(std::string, tls_cert, "", "PEM certificate chain; with --tls_key, serve TLS.");
 ABSL_FLAG(std::string, tls_key, "", "PEM private key for --tls_cert.");
 ABSL_FLAG(int, max_message_bytes, 16 << 20, "Largest request or response message.");
+ABSL_FLAG(int, max_rpc_threads, 64,
+          "Most threads serving the synchronous methods (all but the watches, which hold "
+          "none); calls beyond them get RESOURCE_EXHAUSTED.");
+ABSL_FLAG(int, stream_threads, policy_reuse::server::ServiceOptions{}.stream_threads,
+          "Threads that read events back from the database for watchers.");
 ABSL_FLAG(int, shutdown_grace_seconds, 5, "How long open calls get to finish on shutdown.");
 ABSL_FLAG(int, checkpoint_trials, policy_reuse::server::RunnerOptions{}.checkpoint_trials,
           "A running job stores a checkpoint at most this many trials after the last one.");
@@ -187,6 +192,9 @@ int main(int argc, char** argv) {
   options.max_watchers = absl::GetFlag(FLAGS_max_watchers);
   options.job_limits.max_goals = absl::GetFlag(FLAGS_max_goals);
   options.job_limits.max_job_memory_bytes = absl::GetFlag(FLAGS_max_job_memory_bytes);
+  options.stream_threads = absl::GetFlag(FLAGS_stream_threads);
+  if (options.stream_threads < 1) return Fail("--stream_threads must be at least 1");
+  if (absl::GetFlag(FLAGS_max_rpc_threads) < 4) return Fail("--max_rpc_threads must be at least 4");
   PolicyReuseService service(**store, scheduler, streams, options);
 
   const std::string api = pb::PolicyReuse::service_full_name();
@@ -219,6 +227,9 @@ int main(int argc, char** argv) {
   builder.AddListeningPort(absl::GetFlag(FLAGS_listen), credentials, &port);
   builder.SetMaxReceiveMessageSize(absl::GetFlag(FLAGS_max_message_bytes));
   builder.SetMaxSendMessageSize(absl::GetFlag(FLAGS_max_message_bytes));
+  grpc::ResourceQuota quota("prserver");
+  quota.SetMaxThreads(absl::GetFlag(FLAGS_max_rpc_threads));
+  builder.SetResourceQuota(quota);
   builder.RegisterService(&service);
   builder.RegisterService(&health);
   builder.RegisterService(&reflection_v1);

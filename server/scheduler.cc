@@ -93,6 +93,8 @@ absl::StatusOr<pb::Job> Scheduler::Cancel(int64_t job_id) {
   // conditional on QUEUED, so exactly one of them wins a race.
   auto cancelled = store_.CancelQueuedJob(job_id);
   if (cancelled.ok()) {
+    // Its watchers wait on its stream for it to start: it has ended.
+    streams_.Finish(job_id, cancelled->last_sequence());
     absl::MutexLock lock(&mu_);
     queue_.erase(std::remove(queue_.begin(), queue_.end(), job_id), queue_.end());
     return cancelled;
@@ -146,7 +148,8 @@ void Scheduler::WorkerLoop() {
     } else if (absl::IsFailedPrecondition(claimed.status()) || absl::IsDataLoss(claimed.status()) ||
                absl::IsNotFound(claimed.status())) {
       // Cancelled or deleted between queue and claim, or marked damaged:
-      // nothing to run.
+      // nothing to run. Watchers waiting for it to start read its end.
+      streams_.Finish(id, 0);
     } else {
       // The store could not be written (busy, full): try again shortly.
       LogError(absl::StrCat(JobName(id), ": cannot claim: ", claimed.status().ToString()));

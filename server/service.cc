@@ -23,16 +23,10 @@ namespace {
 
 // Largest accepted map text: a 1024x1024 map with line breaks.
 constexpr size_t kMaxMapBytes = 1025 * 1024 + 16;
-constexpr int kEventBatch = 256;
 // Store rows read per query when filling a list page: a few maximal
 // domains, or many small policies and jobs.
 constexpr int kDomainChunk = 4;
 constexpr int kItemChunk = 50;
-// How long a watcher of a job with no live stream sleeps before it looks at
-// the store again, when nothing wakes it sooner. Only a job that ends
-// without ever running (and without a cancel through this service) relies
-// on it.
-constexpr absl::Duration kIdleWatchRecheck = absl::Seconds(2);
 
 std::string IdOf(const std::string& name) { return name.substr(name.find('/') + 1); }
 
@@ -40,9 +34,6 @@ absl::Status WithField(absl::string_view field, const absl::Status& s) {
   if (s.ok()) return s;
   return absl::Status(s.code(), absl::StrCat(field, ": ", s.message()));
 }
-
-const pb::JobEvent& Deref(const pb::JobEvent& e) { return e; }
-const pb::JobEvent& Deref(const JobStream::EventPtr& e) { return *e; }
 
 // Fills greedy_actions and the Q table of the FULL view.
 // Bytes that are equal for equal messages (map order included), to tell a
@@ -74,7 +65,7 @@ grpc::Status ToGrpc(const absl::Status& status) {
   return grpc::Status(static_cast<grpc::StatusCode>(status.code()), std::string(status.message()));
 }
 
-grpc::Status PolicyReuseService::Admit(grpc::ServerContext* context) const {
+grpc::Status PolicyReuseService::Admit(const grpc::ServerContextBase* context) const {
   if (shutting_down_.load()) {
     return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is shutting down");
   }
@@ -411,9 +402,6 @@ grpc::Status PolicyReuseService::CancelJob(grpc::ServerContext* context,
   if (!id.ok()) return ToGrpc(id.status());
   auto job = scheduler_.Cancel(*id);
   if (!job.ok()) return ToGrpc(job.status());
-  // A queued job ends here without ever having a live stream: wake its
-  // watchers, which wait for one, so they see the end at once.
-  streams_.Wake(*id);
   *response = *std::move(job);
   return grpc::Status::OK;
 }
@@ -427,70 +415,38 @@ grpc::Status PolicyReuseService::DeleteJob(grpc::ServerContext* context,
   return ToGrpc(store_.DeleteJob(*id));
 }
 
-grpc::Status PolicyReuseService::WatchJob(grpc::ServerContext* context,
-                                          const pb::WatchJobRequest* request,
-                                          grpc::ServerWriter<pb::JobEvent>* writer) {
-  if (auto s = Admit(context); !s.ok()) return s;
-  auto id = ParseJobName("name", request->name());
-  if (!id.ok()) return ToGrpc(id.status());
-  if (request->after_sequence() < 0) {
-    return ToGrpc(absl::InvalidArgumentError(absl::StrCat(
-        "after_sequence is ", request->after_sequence(), "; it must not be negative")));
+template <typename Request>
+grpc::ServerWriteReactor<grpc::ByteBuffer>* PolicyReuseService::Watch(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* raw, WatchForm form) {
+  if (auto s = Admit(context); !s.ok()) return RefuseWatch(s);
+  Request request;
+  grpc::ByteBuffer copy(*raw);  // Shares the bytes; Deserialize consumes it.
+  if (!grpc::SerializationTraits<Request>::Deserialize(&copy, &request).ok()) {
+    return RefuseWatch(grpc::Status(
+        grpc::StatusCode::INVALID_ARGUMENT,
+        absl::StrCat("the request does not parse as ", Request::descriptor()->full_name(),
+                     " (are its strings valid UTF-8?)")));
   }
-  if (auto job = store_.GetJob(*id); !job.ok()) return ToGrpc(job.status());
+  auto id = ParseJobName("name", request.name());
+  if (!id.ok()) return RefuseWatch(ToGrpc(id.status()));
+  if (request.after_sequence() < 0) {
+    return RefuseWatch(ToGrpc(absl::InvalidArgumentError(absl::StrCat(
+        "after_sequence is ", request.after_sequence(), "; it must not be negative"))));
+  }
   WatcherLimits::Slot slot;
-  if (auto s = watchers_.Acquire(*id, &slot); !s.ok()) return ToGrpc(s);
-  int64_t after = request->after_sequence();
-  bool first_message = true;
-  // Sends a batch, letting gRPC coalesce all but its last event into one
-  // write (one system call per batch, not per event). The stream's first
-  // message always goes out at once, so the client sees the stream open.
-  const auto send = [&](const auto& events) {
-    for (size_t i = 0; i < events.size(); ++i) {
-      const pb::JobEvent& e = Deref(events[i]);
-      grpc::WriteOptions options;
-      if (!first_message && i + 1 < events.size()) options.set_buffer_hint();
-      if (!writer->Write(e, options)) return false;
-      first_message = false;
-      after = e.sequence();
-    }
-    return true;
-  };
-  for (;;) {
-    if (shutting_down_.load()) {
-      return grpc::Status(
-          grpc::StatusCode::UNAVAILABLE,
-          absl::StrCat("the server is shutting down; resume with after_sequence=", after));
-    }
-    if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "watch cancelled");
-    // Taken before looking, so that a stream created after the look still
-    // ends the wait below.
-    const uint64_t generation = streams_.Generation();
-    if (std::shared_ptr<JobStream> live = streams_.Find(*id)) {
-      JobStream::Batch batch = live->Next(after, kEventBatch, absl::Milliseconds(200));
-      // A finished stream's events are all in the store, as are those that
-      // have left its window: both cases read on from the store below.
-      if (!batch.finished && !batch.read_store) {
-        if (!send(batch.events))
-          return grpc::Status(grpc::StatusCode::CANCELLED, "client went away");
-        continue;
-      }
-    }
-    auto stored = store_.ReadEvents(*id, after, kEventBatch);
-    if (!stored.ok()) return ToGrpc(stored.status());
-    if (!send(*stored)) return grpc::Status(grpc::StatusCode::CANCELLED, "client went away");
-    if (static_cast<int>(stored->size()) == kEventBatch) continue;
-    auto job = store_.GetJob(*id);
-    if (!job.ok()) return ToGrpc(job.status());
-    if (IsTerminal(job->state()) && job->last_sequence() <= after) return grpc::Status::OK;
-    // Nothing new in the store and no live stream: the job has not started
-    // (or is between a crash's re-queue and its resumption). Sleep until
-    // its stream appears, instead of polling the store (1000 idle
-    // watchers polling every 50 ms cost most of a core).
-    if (stored->empty() && !streams_.Find(*id) && !shutting_down_.load()) {
-      streams_.WaitFor(*id, generation, kIdleWatchRecheck);
-    }
-  }
+  if (auto s = watchers_.Acquire(*id, &slot); !s.ok()) return RefuseWatch(ToGrpc(s));
+  return StartWatch(watch_context_, *id, request.after_sequence(), form, WatchOptions{},
+                    std::move(slot));
+}
+
+grpc::ServerWriteReactor<grpc::ByteBuffer>* PolicyReuseService::WatchJob(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) {
+  return Watch<pb::WatchJobRequest>(context, request, WatchForm::kOneEventPerMessage);
+}
+
+grpc::ServerWriteReactor<grpc::ByteBuffer>* PolicyReuseService::WatchJobBatches(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) {
+  return Watch<pb::WatchJobBatchesRequest>(context, request, WatchForm::kBatches);
 }
 
 }  // namespace policy_reuse::server

@@ -8,10 +8,12 @@
 
 #include "policyreuse/v1/policy_reuse.grpc.pb.h"
 #include "server/auth.h"
+#include "server/executor.h"
 #include "server/job_stream.h"
 #include "server/scheduler.h"
 #include "server/store.h"
 #include "server/validation.h"
+#include "server/watch_reactor.h"
 #include "server/watcher_limits.h"
 
 namespace policy_reuse::server {
@@ -34,9 +36,16 @@ struct ServiceOptions {
   int max_watchers_per_job = kDefaultMaxWatchersPerJob;
   int max_watchers = kDefaultMaxWatchers;
   JobLimits job_limits;
+  // Threads that read events back from the store for watchers.
+  int stream_threads = 2;
 };
 
-class PolicyReuseService final : public pb::PolicyReuse::Service {
+// WatchJob and WatchJobBatches run on gRPC's callback API (watch_reactor.h),
+// so a watcher holds no thread; the other methods are synchronous.
+using PolicyReuseServiceBase = pb::PolicyReuse::WithRawCallbackMethod_WatchJob<
+    pb::PolicyReuse::WithRawCallbackMethod_WatchJobBatches<pb::PolicyReuse::Service>>;
+
+class PolicyReuseService final : public PolicyReuseServiceBase {
  public:
   PolicyReuseService(Store& store, Scheduler& scheduler, StreamRegistry& streams,
                      ServiceOptions options)
@@ -44,7 +53,9 @@ class PolicyReuseService final : public pb::PolicyReuse::Service {
         scheduler_(scheduler),
         streams_(streams),
         options_(std::move(options)),
-        watchers_(options_.max_watchers_per_job, options_.max_watchers) {}
+        watchers_(options_.max_watchers_per_job, options_.max_watchers),
+        watch_context_{store_, streams_, executor_, shutting_down_},
+        executor_(options_.stream_threads) {}
 
   // Open WatchJob streams end with UNAVAILABLE (telling the client where to
   // resume), at once also when they wait for a queued job, and new calls
@@ -76,12 +87,18 @@ class PolicyReuseService final : public pb::PolicyReuse::Service {
   grpc::Status CancelJob(grpc::ServerContext*, const pb::CancelJobRequest*, pb::Job*) override;
   grpc::Status DeleteJob(grpc::ServerContext*, const pb::DeleteJobRequest*,
                          google::protobuf::Empty*) override;
-  grpc::Status WatchJob(grpc::ServerContext*, const pb::WatchJobRequest*,
-                        grpc::ServerWriter<pb::JobEvent>*) override;
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* WatchJob(grpc::CallbackServerContext*,
+                                                       const grpc::ByteBuffer*) override;
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* WatchJobBatches(grpc::CallbackServerContext*,
+                                                              const grpc::ByteBuffer*) override;
 
  private:
   // OK when the call may proceed: authorized and not shutting down.
-  grpc::Status Admit(grpc::ServerContext* context) const;
+  grpc::Status Admit(const grpc::ServerContextBase* context) const;
+  template <typename Request>
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* Watch(grpc::CallbackServerContext* context,
+                                                    const grpc::ByteBuffer* request,
+                                                    WatchForm form);
   // Bytes a list page may hold.
   size_t PageBudget() const;
 
@@ -91,6 +108,8 @@ class PolicyReuseService final : public pb::PolicyReuse::Service {
   const ServiceOptions options_;
   WatcherLimits watchers_;
   std::atomic<bool> shutting_down_{false};
+  WatchContext watch_context_;
+  Executor executor_;  // Last: its tasks use the members above until it joins.
 };
 
 // absl::Status to grpc::Status, keeping the code and the message.

@@ -76,6 +76,20 @@ CREATE TABLE job_checkpoints(
   sequence INTEGER NOT NULL,
   data BLOB NOT NULL);
 )sql",
+    // 3: events stored a batch per row (event_batch.h). The rows of schema 2
+    // keep their one event each (format 0).
+    R"sql(
+CREATE TABLE job_event_batches(
+  job_id INTEGER NOT NULL REFERENCES jobs(id) ON DELETE CASCADE,
+  last_seq INTEGER NOT NULL,
+  first_seq INTEGER NOT NULL,
+  format INTEGER NOT NULL,
+  data BLOB NOT NULL,
+  PRIMARY KEY(job_id, last_seq)) WITHOUT ROWID;
+INSERT INTO job_event_batches(job_id, last_seq, first_seq, format, data)
+  SELECT job_id, seq, seq, 0, data FROM job_events;
+DROP TABLE job_events;
+)sql",
 };
 static_assert(std::size(kMigrations) == kSchemaVersion);
 
@@ -378,11 +392,16 @@ absl::Status MigrateData(Connection& db, int to_version) {
 }  // namespace
 
 absl::Status Store::Migrate() {
-  auto version_stmt = writer_->Prepare("PRAGMA user_version");
-  if (!version_stmt.ok()) return version_stmt.status();
-  auto row = version_stmt->Step();
-  if (!row.ok()) return row.status();
-  const int version = static_cast<int>(version_stmt->ColumnInt(0));
+  int version = 0;
+  {
+    // Finalized before migrating: an open statement would keep a table
+    // from being dropped.
+    auto version_stmt = writer_->Prepare("PRAGMA user_version");
+    if (!version_stmt.ok()) return version_stmt.status();
+    auto row = version_stmt->Step();
+    if (!row.ok()) return row.status();
+    version = static_cast<int>(version_stmt->ColumnInt(0));
+  }
   if (version > kSchemaVersion) {
     return absl::FailedPreconditionError(absl::StrCat("database ", path_, " has schema version ",
                                                       version, "; this prserver knows up to ",
@@ -640,17 +659,42 @@ absl::StatusOr<std::vector<std::string>> Store::PolicyIdsOfDomain(const std::str
 
 namespace {
 
-absl::Status InsertEvents(Connection& db, int64_t job_id, const std::vector<pb::JobEvent>& events) {
+// How a row of job_event_batches holds its events.
+enum EventRowFormat : int64_t {
+  kOneEvent = 0,  // A serialized JobEvent (the rows of schema 2).
+  kBatch = 1,     // event_batch.proto's StoredEvents.
+};
+
+absl::Status InsertEvents(Connection& db, int64_t job_id, const EventBatch& events) {
   if (events.empty()) return absl::OkStatus();
-  auto stmt = db.Prepare("INSERT INTO job_events(job_id, seq, data) VALUES(?, ?, ?)");
+  auto stmt = db.Prepare(
+      "INSERT INTO job_event_batches(job_id, last_seq, first_seq, format, data) "
+      "VALUES(?, ?, ?, ?, ?)");
   if (!stmt.ok()) return stmt.status();
-  for (const pb::JobEvent& e : events) {
-    stmt->Reset();
-    absl::Status s =
-        stmt->Bind(1, job_id).Bind(2, e.sequence()).BindBlob(3, e.SerializeAsString()).Run();
-    if (!s.ok()) return s;
+  return stmt->Bind(1, job_id)
+      .Bind(2, events.last_sequence())
+      .Bind(3, events.first_sequence())
+      .Bind(4, int64_t{kBatch})
+      .BindBlob(5, events.Encode())
+      .Run();
+}
+
+absl::Status InsertEvents(Connection& db, int64_t job_id, const std::vector<pb::JobEvent>& events) {
+  auto batch = EventBatch::Of(events);
+  if (!batch.ok()) return absl::InternalError(batch.status().message());
+  return InsertEvents(db, job_id, *batch);
+}
+
+absl::StatusOr<EventBatch> DecodeEventRow(int64_t first, int64_t last, int64_t format,
+                                          const std::string& bytes) {
+  if (format == kBatch) return EventBatch::Decode(first, last, bytes);
+  pb::JobEvent event;
+  if (format != kOneEvent || first != last || !event.ParseFromString(bytes)) {
+    return absl::DataLossError(absl::StrCat("stored event ", first, " does not parse"));
   }
-  return absl::OkStatus();
+  EventBatch batch(first);
+  batch.Append(std::move(event));
+  return batch;
 }
 
 absl::StatusOr<int64_t> JobIdFromName(const std::string& name) {
@@ -778,7 +822,8 @@ absl::Status ReleaseJobResources(Connection& db, int64_t id) {
 
 // The sequence of a job's last stored event, 0 when it has none.
 absl::StatusOr<int64_t> StoredLastSequence(Connection& db, int64_t id) {
-  auto stmt = db.Prepare("SELECT COALESCE(MAX(seq), 0) FROM job_events WHERE job_id = ?");
+  auto stmt =
+      db.Prepare("SELECT COALESCE(MAX(last_seq), 0) FROM job_event_batches WHERE job_id = ?");
   if (!stmt.ok()) return stmt.status();
   stmt->Bind(1, id);
   if (auto r = stmt->Step(); !r.ok()) return r.status();
@@ -1055,6 +1100,14 @@ absl::StatusOr<bool> Store::RecordProgress(const pb::Job& job, const JobLease& l
                                            const std::vector<pb::JobEvent>& events,
                                            const std::string* checkpoint,
                                            int64_t checkpoint_sequence) {
+  auto batch = EventBatch::Of(events);
+  if (!batch.ok()) return absl::InvalidArgumentError(batch.status().message());
+  return RecordProgress(job, lease, *batch, checkpoint, checkpoint_sequence);
+}
+
+absl::StatusOr<bool> Store::RecordProgress(const pb::Job& job, const JobLease& lease,
+                                           const EventBatch& events, const std::string* checkpoint,
+                                           int64_t checkpoint_sequence) {
   auto id = JobIdFromName(job.name());
   if (!id.ok()) return id.status();
   bool cancel_requested = false;
@@ -1079,6 +1132,13 @@ absl::StatusOr<bool> Store::RecordProgress(const pb::Job& job, const JobLease& l
 absl::Status Store::FinishJob(const pb::Job& job, const JobLease& lease,
                               const std::vector<pb::JobEvent>& events, const pb::Policy* policy,
                               const std::string* q_binary) {
+  auto batch = EventBatch::Of(events);
+  if (!batch.ok()) return absl::InvalidArgumentError(batch.status().message());
+  return FinishJob(job, lease, *batch, policy, q_binary);
+}
+
+absl::Status Store::FinishJob(const pb::Job& job, const JobLease& lease, const EventBatch& events,
+                              const pb::Policy* policy, const std::string* q_binary) {
   auto id = JobIdFromName(job.name());
   if (!id.ok()) return id.status();
   return Write([&](Connection& db) -> absl::Status {
@@ -1210,24 +1270,47 @@ absl::Status Store::DeleteJob(int64_t id) {
   });
 }
 
-absl::StatusOr<std::vector<pb::JobEvent>> Store::ReadEvents(int64_t job_id, int64_t after_sequence,
-                                                            int limit) {
-  std::vector<pb::JobEvent> events;
+absl::StatusOr<std::vector<EventBatch>> Store::ReadEventBatches(int64_t job_id,
+                                                                int64_t after_sequence,
+                                                                int max_rows) {
+  std::vector<EventBatch> batches;
   absl::Status s = Read([&](Connection& db) -> absl::Status {
-    auto stmt =
-        db.Prepare("SELECT data FROM job_events WHERE job_id = ? AND seq > ? ORDER BY seq LIMIT ?");
+    auto stmt = db.Prepare(
+        "SELECT first_seq, last_seq, format, data FROM job_event_batches "
+        "WHERE job_id = ? AND last_seq > ? ORDER BY last_seq LIMIT ?");
     if (!stmt.ok()) return stmt.status();
-    stmt->Bind(1, job_id).Bind(2, after_sequence).Bind(3, static_cast<int64_t>(limit));
+    stmt->Bind(1, job_id).Bind(2, after_sequence).Bind(3, static_cast<int64_t>(max_rows));
     for (;;) {
       auto row = stmt->Step();
       if (!row.ok()) return row.status();
       if (!*row) return absl::OkStatus();
-      auto parsed = ParseBlob<pb::JobEvent>(stmt->ColumnBlob(0), "job event");
-      if (!parsed.ok()) return parsed.status();
-      events.push_back(*std::move(parsed));
+      auto batch = DecodeEventRow(stmt->ColumnInt(0), stmt->ColumnInt(1), stmt->ColumnInt(2),
+                                  stmt->ColumnBlob(3));
+      if (!batch.ok()) {
+        return absl::DataLossError(absl::StrCat(JobName(job_id), ": ", batch.status().message()));
+      }
+      batches.push_back(*std::move(batch));
     }
   });
   if (!s.ok()) return s;
+  return batches;
+}
+
+absl::StatusOr<std::vector<pb::JobEvent>> Store::ReadEvents(int64_t job_id, int64_t after_sequence,
+                                                            int limit) {
+  std::vector<pb::JobEvent> events;
+  const std::string name = JobName(job_id);
+  while (static_cast<int>(events.size()) < limit) {
+    const int64_t after = events.empty() ? after_sequence : events.back().sequence();
+    auto batches = ReadEventBatches(job_id, after, 16);
+    if (!batches.ok()) return batches.status();
+    if (batches->empty()) break;
+    for (const EventBatch& b : *batches) {
+      b.ForEachAfter(name, after, [&](const pb::JobEvent& e) {
+        if (static_cast<int>(events.size()) < limit) events.push_back(e);
+      });
+    }
+  }
   return events;
 }
 

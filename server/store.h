@@ -33,6 +33,7 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "policyreuse/v1/policy_reuse.pb.h"
+#include "server/event_batch.h"
 #include "server/job_lifecycle.h"
 #include "server/sqlite.h"
 
@@ -40,7 +41,7 @@ namespace policy_reuse::server {
 
 namespace pb = ::policyreuse::v1;
 
-inline constexpr int kSchemaVersion = 2;
+inline constexpr int kSchemaVersion = 3;
 
 // Ids of policies that jobs learn by default ("job-{n}") are the jobs':
 // neither imports nor explicit spec.policy_id may take one.
@@ -152,6 +153,10 @@ class Store {
                                       const std::vector<pb::JobEvent>& events,
                                       const std::string* checkpoint = nullptr,
                                       int64_t checkpoint_sequence = 0);
+  absl::StatusOr<bool> RecordProgress(const pb::Job& job, const JobLease& lease,
+                                      const EventBatch& events,
+                                      const std::string* checkpoint = nullptr,
+                                      int64_t checkpoint_sequence = 0);
   // finish: `job` in its terminal state with its last events and, on
   // success, its learned policy (under the reserved id), atomically; the
   // checkpoint goes, and the policy id's reservation ends (the policy, if
@@ -160,6 +165,8 @@ class Store {
   // instead.
   absl::Status FinishJob(const pb::Job& job, const JobLease& lease,
                          const std::vector<pb::JobEvent>& events,
+                         const pb::Policy* policy = nullptr, const std::string* q_binary = nullptr);
+  absl::Status FinishJob(const pb::Job& job, const JobLease& lease, const EventBatch& events,
                          const pb::Policy* policy = nullptr, const std::string* q_binary = nullptr);
   // interrupt: every RUNNING job goes back to QUEUED (restarts + 1) to be
   // resumed, or ends CANCELLED when its cancel was requested; rows that do
@@ -174,6 +181,11 @@ class Store {
 
   // Deletes an ended job with its events; FAILED_PRECONDITION otherwise.
   absl::Status DeleteJob(int64_t id);
+  // The stored batches holding the events after `after_sequence`, in order,
+  // at most `max_rows` (the first may begin before after_sequence + 1).
+  // DATA_LOSS naming the job when a row does not decode.
+  absl::StatusOr<std::vector<EventBatch>> ReadEventBatches(int64_t job_id, int64_t after_sequence,
+                                                           int max_rows);
   // Events with sequence > after_sequence, in order, at most `limit`.
   absl::StatusOr<std::vector<pb::JobEvent>> ReadEvents(int64_t job_id, int64_t after_sequence,
                                                        int limit);

@@ -1,0 +1,154 @@
+#include "server/event_batch.h"
+
+#include <algorithm>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+
+namespace policy_reuse::server {
+namespace {
+
+namespace pb = ::policyreuse::v1;
+namespace internal = ::policyreuse::internal;
+
+int64_t EntrySize(const internal::StoredEntry& entry) {
+  return entry.has_trials() ? entry.trials().gain_size() : 1;
+}
+
+// A run whose columns disagree in length cannot be rebuilt.
+bool Consistent(const internal::TrialRun& run) {
+  const int n = run.gain_size();
+  return n > 0 && run.steps_size() == n && run.reached_goal_size() == n &&
+         run.time_delta_micros_size() == n;
+}
+
+void SetTime(int64_t micros, google::protobuf::Timestamp* t) {
+  t->set_seconds(micros >= 0 ? micros / 1000000 : (micros - 999999) / 1000000);
+  t->set_nanos(static_cast<int32_t>((micros - t->seconds() * 1000000) * 1000));
+}
+
+}  // namespace
+
+absl::StatusOr<EventBatch> EventBatch::Of(const std::vector<pb::JobEvent>& events) {
+  EventBatch batch(events.empty() ? 1 : events.front().sequence());
+  for (const pb::JobEvent& e : events) {
+    if (e.sequence() != batch.last_sequence() + 1) {
+      return absl::DataLossError(
+          absl::StrCat("event ", e.sequence(), " does not follow event ", batch.last_sequence()));
+    }
+    batch.Append(e);
+  }
+  return batch;
+}
+
+absl::StatusOr<EventBatch> EventBatch::Decode(int64_t first_sequence, int64_t last_sequence,
+                                              absl::string_view bytes) {
+  EventBatch batch(first_sequence);
+  if (!batch.entries_.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
+    return absl::DataLossError(
+        absl::StrCat("stored events ", first_sequence, "..", last_sequence, " do not parse"));
+  }
+  for (const internal::StoredEntry& entry : batch.entries_.entries()) {
+    if (entry.has_trials() ? !Consistent(entry.trials()) : !entry.has_event()) {
+      return absl::DataLossError(
+          absl::StrCat("stored events ", first_sequence, "..", last_sequence, " are damaged"));
+    }
+    batch.size_ += EntrySize(entry);
+  }
+  if (batch.last_sequence() != last_sequence) {
+    return absl::DataLossError(absl::StrCat("stored events ", first_sequence, "..", last_sequence,
+                                            " hold ", batch.size_, " events"));
+  }
+  return batch;
+}
+
+void EventBatch::Append(pb::JobEvent event) {
+  event.clear_job();
+  event.clear_sequence();
+  *entries_.add_entries()->mutable_event() = std::move(event);
+  ++size_;
+}
+
+void EventBatch::AppendTrial(const Trial& trial) {
+  const int64_t micros = absl::ToUnixMicros(trial.time);
+  internal::TrialRun* run = nullptr;
+  if (entries_.entries_size() > 0 && entries_.entries().rbegin()->has_trials()) {
+    internal::TrialRun* last = entries_.mutable_entries()->rbegin()->mutable_trials();
+    const int n = last->gain_size();
+    if (last->phase() == trial.phase && last->first_trial() + n == trial.trial &&
+        last->first_phase_trial() + n == trial.phase_trial &&
+        last->total_trials() == trial.total_trials &&
+        last->candidate_policy() == trial.candidate_policy) {
+      run = last;
+    }
+  }
+  if (run == nullptr) {
+    run = entries_.add_entries()->mutable_trials();
+    run->set_phase(trial.phase);
+    run->set_candidate_policy(std::string(trial.candidate_policy));
+    run->set_first_trial(trial.trial);
+    run->set_first_phase_trial(trial.phase_trial);
+    run->set_total_trials(trial.total_trials);
+    run->set_gain_sum_before(trial.gain_sum_before);
+    run->set_first_time_micros(micros);
+    last_time_micros_ = micros;
+  }
+  run->add_gain(trial.gain);
+  run->add_steps(trial.steps);
+  run->add_reached_goal(trial.reached_goal);
+  // Clocks may step back; a delta never does.
+  run->add_time_delta_micros(static_cast<uint32_t>(
+      std::clamp<int64_t>(micros - last_time_micros_, 0, int64_t{UINT32_MAX})));
+  last_time_micros_ = std::max(micros, last_time_micros_);
+  ++size_;
+}
+
+void EventBatch::ForEachAfter(const std::string& job_name, int64_t after,
+                              absl::FunctionRef<void(const pb::JobEvent&)> fn) const {
+  int64_t sequence = first_;
+  pb::JobEvent out;
+  for (const internal::StoredEntry& entry : entries_.entries()) {
+    const int64_t n = EntrySize(entry);
+    if (sequence + n - 1 <= after) {
+      sequence += n;
+      continue;
+    }
+    if (entry.has_event()) {
+      out = entry.event();
+      out.set_job(job_name);
+      out.set_sequence(sequence++);
+      fn(out);
+      continue;
+    }
+    const internal::TrialRun& run = entry.trials();
+    out.Clear();
+    out.set_job(job_name);
+    pb::TrialEvent* t = out.mutable_trial();
+    t->set_phase(run.phase());
+    t->set_candidate_policy(run.candidate_policy());
+    t->set_total_trials(run.total_trials());
+    double sum = run.gain_sum_before();
+    int64_t micros = run.first_time_micros();
+    for (int i = 0; i < run.gain_size(); ++i, ++sequence) {
+      sum += run.gain(i);
+      micros += run.time_delta_micros(i);
+      if (sequence <= after) continue;
+      out.set_sequence(sequence);
+      SetTime(micros, out.mutable_time());
+      t->set_trial(run.first_trial() + i);
+      t->set_phase_trial(run.first_phase_trial() + i);
+      t->set_gain(run.gain(i));
+      t->set_average_gain(RunningAverage(sum, t->trial()));
+      t->set_steps(run.steps(i));
+      t->set_reached_goal(run.reached_goal(i));
+      fn(out);
+    }
+  }
+}
+
+void EventBatch::ExpandAfter(const std::string& job_name, int64_t after,
+                             std::vector<pb::JobEvent>* out) const {
+  ForEachAfter(job_name, after, [out](const pb::JobEvent& e) { out->push_back(e); });
+}
+
+}  // namespace policy_reuse::server
