@@ -43,6 +43,7 @@ add_library(pr_server
   service.cc
   sqlite.cc
   store.cc
+  thread_priority.cc
   validation.cc
   watch_reactor.cc
   watcher_limits.cc

@@ -80,6 +80,9 @@ ABSL_FLAG(int, max_rpc_threads, 64,
           "none); calls beyond them get RESOURCE_EXHAUSTED.");
 ABSL_FLAG(int, stream_threads, policy_reuse::server::ServiceOptions{}.stream_threads,
           "Threads that read events back from the database for watchers.");
+ABSL_FLAG(int, stream_nice, policy_reuse::server::ServiceOptions{}.stream_nice,
+          "Nice value (0-19) of the threads serving watchers, so that watchers that cannot "
+          "keep up fall behind instead of slowing the jobs; 0 runs them like the rest.");
 ABSL_FLAG(int, shutdown_grace_seconds, 5, "How long open calls get to finish on shutdown.");
 ABSL_FLAG(int, checkpoint_trials, policy_reuse::server::RunnerOptions{}.checkpoint_trials,
           "A running job stores a checkpoint at most this many trials after the last one.");
@@ -193,6 +196,9 @@ int main(int argc, char** argv) {
   options.job_limits.max_goals = absl::GetFlag(FLAGS_max_goals);
   options.job_limits.max_job_memory_bytes = absl::GetFlag(FLAGS_max_job_memory_bytes);
   options.stream_threads = absl::GetFlag(FLAGS_stream_threads);
+  options.stream_nice = absl::GetFlag(FLAGS_stream_nice);
+  if (options.stream_nice < 0 || options.stream_nice > 19)
+    return Fail("--stream_nice must be between 0 and 19");
   if (options.stream_threads < 1) return Fail("--stream_threads must be at least 1");
   if (absl::GetFlag(FLAGS_max_rpc_threads) < 4) return Fail("--max_rpc_threads must be at least 4");
   PolicyReuseService service(**store, scheduler, streams, options);

@@ -38,6 +38,8 @@ struct ServiceOptions {
   JobLimits job_limits;
   // Threads that read events back from the store for watchers.
   int stream_threads = 2;
+  // Their nice value, and that of gRPC's threads as they serve watchers.
+  int stream_nice = 10;
 };
 
 // WatchJob and WatchJobBatches run on gRPC's callback API (watch_reactor.h),
@@ -54,7 +56,7 @@ class PolicyReuseService final : public PolicyReuseServiceBase {
         streams_(streams),
         options_(std::move(options)),
         watchers_(options_.max_watchers_per_job, options_.max_watchers),
-        watch_context_{store_, streams_, executor_, shutting_down_},
+        watch_context_{store_, streams_, executor_, shutting_down_, options_.stream_nice},
         executor_(options_.stream_threads) {}
 
   // Open WatchJob streams end with UNAVAILABLE (telling the client where to

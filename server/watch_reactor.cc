@@ -11,6 +11,7 @@
 #include "absl/synchronization/mutex.h"
 #include "server/log.h"
 #include "server/names.h"
+#include "server/thread_priority.h"
 
 namespace policy_reuse::server {
 namespace {
@@ -186,6 +187,7 @@ class Watch final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   // Decides the next step under mu_ and takes it after. Called after every
   // change: start, a write done, a store read done, a stream's wake, cancel.
   void Pump() {
+    LowerThisThreadPriority(context_.nice);
     for (;;) {
       Actions act;
       bool again = false;

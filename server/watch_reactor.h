@@ -34,6 +34,8 @@ struct WatchContext {
   StreamRegistry& streams;
   Executor& executor;
   const std::atomic<bool>& shutting_down;
+  // The nice value the threads serving watchers run at (thread_priority.h).
+  int nice = 0;
 };
 
 enum class WatchForm {

@@ -63,6 +63,10 @@ ABSL_FLAG(int, timeout_seconds, 300, "Deadline of each measured run; it is aband
 ABSL_FLAG(int, converge_trials_per_alpha, 20000,
           "Trials per learning-rate step when learning the 4 library policies.");
 ABSL_FLAG(std::string, prserver, PRSERVER_PATH, "The prserver binary.");
+ABSL_FLAG(std::string, server_flags, "",
+          "Comma-separated extra flags for every server started, e.g. --stream_nice=0.");
+ABSL_FLAG(bool, watch_batches, false,
+          "watch: watchers use WatchJobBatches (many events a message) instead of WatchJob.");
 
 namespace {
 
@@ -90,7 +94,15 @@ struct Config {
   absl::Duration timeout;
   int converge_trials_per_alpha = 0;
   std::string prserver;
+  std::vector<std::string> server_flags;
+  bool watch_batches = false;
 };
+
+// A server's flags: `own`, then --server_flags.
+std::vector<std::string> Flags(const Config& config, std::vector<std::string> own) {
+  own.insert(own.end(), config.server_flags.begin(), config.server_flags.end());
+  return own;
+}
 
 Config ConfigFromFlags() {
   Config c;
@@ -104,6 +116,10 @@ Config ConfigFromFlags() {
   c.timeout = absl::Seconds(std::max(1, absl::GetFlag(FLAGS_timeout_seconds)));
   c.converge_trials_per_alpha = absl::GetFlag(FLAGS_converge_trials_per_alpha);
   c.prserver = absl::GetFlag(FLAGS_prserver);
+  for (absl::string_view f :
+       absl::StrSplit(absl::GetFlag(FLAGS_server_flags), ',', absl::SkipEmpty()))
+    c.server_flags.emplace_back(f);
+  c.watch_batches = absl::GetFlag(FLAGS_watch_batches);
   if (absl::GetFlag(FLAGS_quick)) {
     c.trials = std::min(c.trials, 5000);
     c.watchers = std::min(c.watchers, 5);
@@ -365,26 +381,38 @@ struct WatchOutcome {
   std::vector<std::pair<int, double>> received;  // (trial, time) of every stride-th trial.
 };
 
-WatchOutcome WatchToEnd(Stub& stub, const std::string& job, int stride, absl::Time deadline) {
+WatchOutcome WatchToEnd(Stub& stub, const std::string& job, int stride, absl::Time deadline,
+                        bool batches) {
   WatchOutcome out;
-  pb::WatchJobRequest request;
-  request.set_name(job);
-  request.set_after_sequence(0);
   grpc::ClientContext context;
   context.set_deadline(absl::ToChronoTime(deadline));
   out.start = WallNow();
-  auto reader = stub.WatchJob(&context, request);
-  pb::JobEvent event;
   int64_t expected = 1;
-  while (reader->Read(&event)) {
+  const auto take = [&](const pb::JobEvent& event) {
     ++out.events;
     if (event.sequence() != expected) out.gapless = false;
     expected = event.sequence() + 1;
     if (event.has_trial() && event.trial().trial() % stride == 0) {
       out.received.emplace_back(event.trial().trial(), WallNow());
     }
+  };
+  if (batches) {
+    pb::WatchJobBatchesRequest request;
+    request.set_name(job);
+    auto reader = stub.WatchJobBatches(&context, request);
+    pb::WatchJobBatchesResponse response;
+    while (reader->Read(&response)) {
+      for (const pb::JobEvent& event : response.events()) take(event);
+    }
+    out.status = reader->Finish();
+  } else {
+    pb::WatchJobRequest request;
+    request.set_name(job);
+    auto reader = stub.WatchJob(&context, request);
+    pb::JobEvent event;
+    while (reader->Read(&event)) take(event);
+    out.status = reader->Finish();
   }
-  out.status = reader->Finish();
   out.end = WallNow();
   return out;
 }
@@ -428,7 +456,8 @@ WatchRun RunWatched(const BenchServer& server, Stub& control, const Config& conf
   for (int i = 0; i < n; ++i) {
     threads.emplace_back([&, i] {
       go.wait();
-      if (!job_name.empty()) run.outcomes[i] = WatchToEnd(*stubs[i], job_name, stride, deadline);
+      if (!job_name.empty())
+        run.outcomes[i] = WatchToEnd(*stubs[i], job_name, stride, deadline, config.watch_batches);
     });
   }
   const CpuSample before = SampleCpu(server.pid());
@@ -549,7 +578,7 @@ std::unique_ptr<Stub> StartWithLibrary(BenchServer& server, const Config& config
 
 int ScenarioWatch(const Config& config) {
   std::printf("\n## watch: trial events through WatchJob (K = %d per job)\n\n", config.trials);
-  BenchServer server(config.prserver, {absl::StrCat("--workers=", config.workers)});
+  BenchServer server(config.prserver, Flags(config, {absl::StrCat("--workers=", config.workers)}));
   std::vector<std::string> library;
   auto control = StartWithLibrary(server, config, &library);
   if (control == nullptr) return 1;
@@ -741,8 +770,8 @@ int ScenarioSubmit(const Config& config) {
   std::vector<std::string> notes;
   int failures = 0;
   {
-    BenchServer server(config.prserver,
-                       {absl::StrCat("--workers=", config.workers), "--queue_limit=1000000"});
+    BenchServer server(config.prserver, Flags(config, {absl::StrCat("--workers=", config.workers),
+                                                       "--queue_limit=1000000"}));
     if (auto s = server.Start(); !s.ok()) {
       std::printf("cannot start prserver: %s\n", std::string(s.message()).c_str());
       return 1;
@@ -760,7 +789,7 @@ int ScenarioSubmit(const Config& config) {
   }
   {
     // A full queue: one worker, a limit of 1 and one long job holding it.
-    BenchServer server(config.prserver, {"--workers=1", "--queue_limit=1"});
+    BenchServer server(config.prserver, Flags(config, {"--workers=1", "--queue_limit=1"}));
     if (auto s = server.Start(); !s.ok()) {
       std::printf("cannot start prserver: %s\n", std::string(s.message()).c_str());
       return 1;
@@ -801,7 +830,7 @@ int ScenarioJobs(const Config& config) {
       "\n## jobs: the paper's parameters (K = 2000, K_s = 100, K_r = 1900, H = 100, 4 library "
       "policies), %d jobs, %d workers\n\n",
       config.paper_jobs, config.workers);
-  BenchServer server(config.prserver, {absl::StrCat("--workers=", config.workers)});
+  BenchServer server(config.prserver, Flags(config, {absl::StrCat("--workers=", config.workers)}));
   std::vector<std::string> library;
   auto control = StartWithLibrary(server, config, &library);
   if (control == nullptr) return 1;

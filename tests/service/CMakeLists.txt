@@ -30,6 +30,8 @@ gtest_discover_tests(pr_service_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 12
 # regression tests for what the fuzzers found.
 add_executable(pr_server_unit_tests
   auth_test.cc
+  event_batch_test.cc
+  job_stream_test.cc
   names_test.cc
   server_process.cc
   store_lifecycle_test.cc

@@ -6,6 +6,7 @@
 #include <dirent.h>
 
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -49,6 +50,15 @@ pb::Task ManyGoals(int n, int w) {
 
 // User + system CPU seconds of every thread of `pid` but the busiest one
 // (a job's worker, when one runs), from /proc.
+int ThreadCount(pid_t pid) {
+  int n = 0;
+  for ([[maybe_unused]] const auto& entry :
+       std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/task")) {
+    ++n;
+  }
+  return n;
+}
+
 double CpuSecondsOfIdleThreads(pid_t pid) {
   const std::string dir = "/proc/" + std::to_string(pid) + "/task";
   double total = 0, busiest = 0;
@@ -319,11 +329,19 @@ TEST_F(IdleWatchersTest, WatchersOfAQueuedJobCostNoCpu) {
   const pb::Job queued = Submit(*stub_, SlowSpec());
   constexpr int kWatchers = 100;
   std::vector<std::unique_ptr<OpenWatch>> watches;
-  for (int i = 0; i < kWatchers; ++i) {
+  // One watch first, so that the streaming side's threads exist.
+  watches.push_back(std::make_unique<OpenWatch>());
+  ASSERT_TRUE(Open(*stub_, queued.name(), watches.back().get()).ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const int threads_before = ThreadCount(server_.pid());
+  for (int i = 1; i < kWatchers; ++i) {
     watches.push_back(std::make_unique<OpenWatch>());
     ASSERT_TRUE(Open(*stub_, queued.name(), watches.back().get()).ok()) << i;
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // A watcher holds no thread (a thread each, before the callback API).
+  EXPECT_LE(ThreadCount(server_.pid()) - threads_before, 4)
+      << "threads before " << threads_before << ", after " << ThreadCount(server_.pid());
   const double before = CpuSecondsOfIdleThreads(server_.pid());
   std::this_thread::sleep_for(std::chrono::seconds(3));
   const double used = CpuSecondsOfIdleThreads(server_.pid()) - before;

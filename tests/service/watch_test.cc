@@ -1,5 +1,7 @@
 // WatchJob: stored events replayed, live events followed, resumption with no
 // gap and no duplicate, several watchers at once.
+#include <fstream>
+#include <string>
 #include <thread>
 
 #include "gtest/gtest.h"
@@ -85,12 +87,116 @@ TEST_F(WatchTest, SlowWatcherDoesNotHoldTheJobBack) {
   EXPECT_EQ(CountTrialEvents(events), 10000);
 }
 
+// The events of WatchJobBatches after `after`, until the stream ends.
+WatchResult WatchBatches(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t after,
+                         size_t* messages = nullptr) {
+  WatchResult out;
+  pb::WatchJobBatchesRequest request;
+  request.set_name(job);
+  request.set_after_sequence(after);
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+  auto reader = stub.WatchJobBatches(&context, request);
+  pb::WatchJobBatchesResponse response;
+  size_t n = 0;
+  while (reader->Read(&response)) {
+    EXPECT_GT(response.events_size(), 0);
+    ++n;
+    for (auto& e : *response.mutable_events()) out.events.push_back(std::move(e));
+  }
+  out.status = reader->Finish();
+  if (messages != nullptr) *messages = n;
+  return out;
+}
+
+TEST_F(WatchTest, BatchesCarryTheSameEventsAsOneEventPerMessage) {
+  pb::JobSpec spec = OfficeSpec(12, 15);
+  spec.mutable_total_trials()->set_value(30000);
+  spec.set_skip_library(true);
+  const pb::Job job = Submit(*stub_, spec);
+  size_t messages = 0;
+  const WatchResult live = WatchBatches(*stub_, job.name(), 0, &messages);
+  ASSERT_TRUE(live.status.ok()) << live.status.error_message();
+  ExpectGapless(live.events);
+  EXPECT_EQ(CountTrialEvents(live.events), 30000);
+  EXPECT_LT(messages * 20, live.events.size()) << messages << " messages";
+  const WatchResult one_each = Watch(*stub_, job.name(), 0);
+  ASSERT_TRUE(one_each.status.ok());
+  ASSERT_EQ(one_each.events.size(), live.events.size());
+  for (size_t i = 0; i < live.events.size(); ++i) {
+    ASSERT_EQ(one_each.events[i].SerializeAsString(), live.events[i].SerializeAsString()) << i;
+  }
+  // Resumption inside a stored batch.
+  const WatchResult tail = WatchBatches(*stub_, job.name(), 12345);
+  ASSERT_TRUE(tail.status.ok());
+  ExpectGapless(tail.events, 12345);
+  EXPECT_EQ(tail.events.size(), live.events.size() - 12345);
+}
+
+int64_t RssBytes(pid_t pid) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  std::string key;
+  while (status >> key) {
+    if (key == "VmRSS:") {
+      int64_t kb = 0;
+      status >> kb;
+      return kb * 1024;
+    }
+  }
+  return 0;
+}
+
+// Watchers that stop reading (one of each form) while a job emits 500,000
+// events (about 30 MB on the wire, far beyond what gRPC's flow control lets
+// through): the job runs to its end all the same, the server does not hold
+// the events for them, and they get every event once they read again.
+TEST_F(WatchTest, StalledWatchersDoNotHoldTheJobOrItsEvents) {
+  pb::JobSpec spec = OfficeSpec(12, 15);
+  spec.mutable_total_trials()->set_value(500000);
+  spec.set_skip_library(true);
+  const int64_t rss_before = RssBytes(server_.pid());
+  const pb::Job job = Submit(*stub_, spec);
+  grpc::ClientContext one_context;
+  pb::WatchJobRequest one_request;
+  one_request.set_name(job.name());
+  auto one = stub_->WatchJob(&one_context, one_request);
+  grpc::ClientContext batches_context;
+  pb::WatchJobBatchesRequest batches_request;
+  batches_request.set_name(job.name());
+  auto batches = stub_->WatchJobBatches(&batches_context, batches_request);
+  pb::JobEvent event;
+  ASSERT_TRUE(one->Read(&event));
+  pb::WatchJobBatchesResponse response;
+  ASSERT_TRUE(batches->Read(&response));
+  // Neither reads while the job runs.
+  WaitForState(*stub_, job.name(), pb::SUCCEEDED);
+  const int64_t rss_grew = RssBytes(server_.pid()) - rss_before;
+  EXPECT_LT(rss_grew, int64_t{24} << 20) << "the server grew by " << (rss_grew >> 20) << " MiB";
+
+  std::vector<pb::JobEvent> all = {event};
+  while (one->Read(&event)) all.push_back(event);
+  ASSERT_TRUE(one->Finish().ok());
+  ExpectGapless(all);
+  EXPECT_EQ(CountTrialEvents(all), 500000);
+  std::vector<pb::JobEvent> from_batches(response.events().begin(), response.events().end());
+  while (batches->Read(&response)) {
+    for (auto& e : *response.mutable_events()) from_batches.push_back(std::move(e));
+  }
+  ASSERT_TRUE(batches->Finish().ok());
+  ASSERT_EQ(from_batches.size(), all.size());
+  EXPECT_EQ(from_batches.back().SerializeAsString(), all.back().SerializeAsString());
+}
+
 TEST_F(WatchTest, UnknownJobIsNotFound) {
   const WatchResult w = Watch(*stub_, "jobs/999");
   EXPECT_EQ(w.status.error_code(), grpc::StatusCode::NOT_FOUND);
   const WatchResult bad = Watch(*stub_, "job/1");
   EXPECT_EQ(bad.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_NE(bad.status.error_message().find("name"), std::string::npos);
+  EXPECT_EQ(WatchBatches(*stub_, "jobs/999", 0).status.error_code(), grpc::StatusCode::NOT_FOUND);
+  const WatchResult negative = WatchBatches(*stub_, "jobs/1", -1);
+  EXPECT_EQ(negative.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(negative.status.error_message().find("after_sequence"), std::string::npos);
 }
 
 }  // namespace

@@ -1,0 +1,151 @@
+// EventBatch: the stored form of a job's events gives back exactly the
+// events that went in, one per sequence number, and is much smaller than
+// one serialized JobEvent per row.
+#include "server/event_batch.h"
+
+#include <string>
+#include <vector>
+
+#include "absl/time/time.h"
+#include "gtest/gtest.h"
+
+namespace policy_reuse::server {
+namespace {
+
+namespace pb = ::policyreuse::v1;
+
+pb::JobEvent Scored(const std::string& policy, double similarity) {
+  pb::JobEvent e;
+  e.mutable_candidate_scored()->set_policy(policy);
+  e.mutable_candidate_scored()->set_similarity(similarity);
+  *e.mutable_time() = google::protobuf::Timestamp();
+  e.mutable_time()->set_seconds(1700000000);
+  return e;
+}
+
+// Trials 1..n of a job as its observer computes them: gains, their running
+// sum and average.
+struct Made {
+  EventBatch batch{3};
+  std::vector<double> averages;
+};
+
+Made MakeTrials(int n, int switch_at) {
+  Made m;
+  double sum = 0;
+  const absl::Time t0 = absl::FromUnixMicros(1700000000123456);
+  for (int i = 1; i <= n; ++i) {
+    EventBatch::Trial t;
+    t.phase = i <= switch_at ? pb::SELECTION : pb::REUSE;
+    t.candidate_policy = i <= switch_at ? "policies/pi1" : "";
+    t.trial = i;
+    t.phase_trial = i <= switch_at ? i : i - switch_at;
+    t.total_trials = n;
+    t.gain = 0.95 / (1 + i % 7) + 1e-9 * i;
+    t.gain_sum_before = sum;
+    sum += t.gain;
+    m.averages.push_back(sum / i);
+    t.steps = 3 + i % 50;
+    t.reached_goal = i % 3 != 0;
+    t.time = t0 + absl::Microseconds(i * 3);
+    m.batch.AppendTrial(t);
+    if (i == switch_at) m.batch.Append(Scored("policies/pi1", 0.25));
+  }
+  return m;
+}
+
+TEST(EventBatchTest, ExpandsToOneFullEventPerSequenceNumber) {
+  Made m = MakeTrials(1000, 400);
+  ASSERT_EQ(m.batch.first_sequence(), 3);
+  ASSERT_EQ(m.batch.size(), 1001);
+  std::vector<pb::JobEvent> events;
+  m.batch.ExpandAfter("jobs/7", 0, &events);
+  ASSERT_EQ(events.size(), 1001u);
+  int trial = 0;
+  for (size_t i = 0; i < events.size(); ++i) {
+    const pb::JobEvent& e = events[i];
+    EXPECT_EQ(e.job(), "jobs/7");
+    EXPECT_EQ(e.sequence(), static_cast<int64_t>(3 + i));
+    if (!e.has_trial()) {
+      EXPECT_EQ(e.candidate_scored().policy(), "policies/pi1");
+      EXPECT_EQ(i, 400u);
+      continue;
+    }
+    ++trial;
+    const pb::TrialEvent& t = e.trial();
+    EXPECT_EQ(t.trial(), trial);
+    EXPECT_EQ(t.phase(), trial <= 400 ? pb::SELECTION : pb::REUSE);
+    EXPECT_EQ(t.candidate_policy(), trial <= 400 ? "policies/pi1" : "");
+    EXPECT_EQ(t.phase_trial(), trial <= 400 ? trial : trial - 400);
+    EXPECT_EQ(t.total_trials(), 1000);
+    EXPECT_EQ(t.steps(), 3 + trial % 50);
+    EXPECT_EQ(t.reached_goal(), trial % 3 != 0);
+    // Bit for bit what the job computed.
+    EXPECT_EQ(t.average_gain(), m.averages[trial - 1]) << trial;
+    const int64_t micros = 1700000000123456 + trial * 3;
+    EXPECT_EQ(e.time().seconds(), micros / 1000000);
+    EXPECT_EQ(e.time().nanos(), (micros % 1000000) * 1000);
+  }
+}
+
+TEST(EventBatchTest, SurvivesEncodingAndResumesAnywhere) {
+  Made m = MakeTrials(500, 100);
+  const std::string bytes = m.batch.Encode();
+  auto decoded = EventBatch::Decode(3, 503, bytes);
+  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  std::vector<pb::JobEvent> all;
+  std::vector<pb::JobEvent> again;
+  m.batch.ExpandAfter("jobs/1", 0, &all);
+  decoded->ExpandAfter("jobs/1", 0, &again);
+  ASSERT_EQ(all.size(), again.size());
+  for (size_t i = 0; i < all.size(); ++i) {
+    ASSERT_EQ(all[i].SerializeAsString(), again[i].SerializeAsString()) << i;
+  }
+  for (int64_t after : {2, 3, 102, 103, 104, 250, 502, 503, 900}) {
+    std::vector<pb::JobEvent> tail;
+    decoded->ExpandAfter("jobs/1", after, &tail);
+    const int64_t expected = std::max<int64_t>(0, 503 - std::max<int64_t>(after, 2));
+    ASSERT_EQ(static_cast<int64_t>(tail.size()), expected) << after;
+    if (!tail.empty()) {
+      EXPECT_EQ(tail.front().SerializeAsString(),
+                all[tail.front().sequence() - 3].SerializeAsString());
+      EXPECT_EQ(tail.front().sequence(), std::max<int64_t>(after, 2) + 1);
+    }
+  }
+}
+
+TEST(EventBatchTest, TrialsTakeFarLessThanAJobEventEach) {
+  Made m = MakeTrials(10000, 2500);
+  std::vector<pb::JobEvent> events;
+  m.batch.ExpandAfter("jobs/123", 0, &events);
+  size_t one_per_row = 0;
+  for (const auto& e : events) one_per_row += e.ByteSizeLong();
+  const size_t batched = m.batch.Encode().size();
+  EXPECT_LT(batched, 10000u * 16) << "bytes per trial: " << batched / 10000.0;
+  EXPECT_LT(batched * 4, one_per_row);
+}
+
+TEST(EventBatchTest, DamagedRowsAreDataLoss) {
+  Made m = MakeTrials(50, 10);
+  const std::string bytes = m.batch.Encode();
+  EXPECT_TRUE(absl::IsDataLoss(EventBatch::Decode(3, 60, bytes).status()));  // Holds 51.
+  EXPECT_TRUE(absl::IsDataLoss(EventBatch::Decode(3, 53, "\xff\xff\xff").status()));
+  // Columns of unequal length.
+  policyreuse::internal::StoredEvents broken;
+  ASSERT_TRUE(broken.ParseFromString(bytes));
+  broken.mutable_entries(0)->mutable_trials()->mutable_steps()->RemoveLast();
+  EXPECT_TRUE(absl::IsDataLoss(EventBatch::Decode(3, 53, broken.SerializeAsString()).status()));
+  // Events that do not follow each other.
+  std::vector<pb::JobEvent> events(2);
+  events[0].set_sequence(4);
+  events[1].set_sequence(6);
+  EXPECT_FALSE(EventBatch::Of(events).ok());
+  events[1].set_sequence(5);
+  auto of = EventBatch::Of(events);
+  ASSERT_TRUE(of.ok());
+  EXPECT_EQ(of->first_sequence(), 4);
+  EXPECT_EQ(of->last_sequence(), 5);
+}
+
+}  // namespace
+}  // namespace policy_reuse::server
