@@ -14,6 +14,10 @@
 // directory, every call has a deadline, and every run is bounded by
 // --timeout_seconds, so the program always stops by itself. --quick scales
 // everything down to a smoke run of a few seconds.
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -65,6 +69,9 @@ ABSL_FLAG(int, converge_trials_per_alpha, 20000,
 ABSL_FLAG(std::string, prserver, PRSERVER_PATH, "The prserver binary.");
 ABSL_FLAG(std::string, server_flags, "",
           "Comma-separated extra flags for every server started, e.g. --stream_nice=0.");
+ABSL_FLAG(int, client_nice, 0,
+          "watch: nice value of the watcher threads (e.g. 19: as if the clients ran on other "
+          "machines, not on the server's cores).");
 ABSL_FLAG(bool, watch_batches, false,
           "watch: watchers use WatchJobBatches (many events a message) instead of WatchJob.");
 
@@ -96,6 +103,7 @@ struct Config {
   std::string prserver;
   std::vector<std::string> server_flags;
   bool watch_batches = false;
+  int client_nice = 0;
 };
 
 // A server's flags: `own`, then --server_flags.
@@ -120,6 +128,7 @@ Config ConfigFromFlags() {
        absl::StrSplit(absl::GetFlag(FLAGS_server_flags), ',', absl::SkipEmpty()))
     c.server_flags.emplace_back(f);
   c.watch_batches = absl::GetFlag(FLAGS_watch_batches);
+  c.client_nice = absl::GetFlag(FLAGS_client_nice);
   if (absl::GetFlag(FLAGS_quick)) {
     c.trials = std::min(c.trials, 5000);
     c.watchers = std::min(c.watchers, 5);
@@ -455,6 +464,10 @@ WatchRun RunWatched(const BenchServer& server, Stub& control, const Config& conf
   threads.reserve(n);
   for (int i = 0; i < n; ++i) {
     threads.emplace_back([&, i] {
+      // As if the clients ran on other machines: below the server.
+      if (config.client_nice > 0) {
+        (void)setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), config.client_nice);
+      }
       go.wait();
       if (!job_name.empty())
         run.outcomes[i] = WatchToEnd(*stubs[i], job_name, stride, deadline, config.watch_batches);
