@@ -62,27 +62,53 @@ absl::StatusOr<EventBatch> EventBatch::Decode(int64_t first_sequence, int64_t la
   return batch;
 }
 
+EventBatch& EventBatch::operator=(const EventBatch& other) {
+  if (this == &other) return *this;
+  first_ = other.first_;
+  size_ = other.size_;
+  expected_trials_ = other.expected_trials_;
+  entries_ = other.entries_;
+  next_trial_ = other.next_trial_;
+  next_phase_trial_ = other.next_phase_trial_;
+  last_time_micros_ = other.last_time_micros_;
+  ReopenLastRun(other.open_run_ != nullptr);
+  return *this;
+}
+
+EventBatch& EventBatch::operator=(EventBatch&& other) noexcept {
+  if (this == &other) return *this;
+  first_ = other.first_;
+  size_ = other.size_;
+  expected_trials_ = other.expected_trials_;
+  entries_ = std::move(other.entries_);
+  next_trial_ = other.next_trial_;
+  next_phase_trial_ = other.next_phase_trial_;
+  last_time_micros_ = other.last_time_micros_;
+  ReopenLastRun(other.open_run_ != nullptr);
+  other.open_run_ = nullptr;
+  return *this;
+}
+
+void EventBatch::ReopenLastRun(bool was_open) {
+  open_run_ = nullptr;
+  if (was_open && entries_.entries_size() > 0 && entries_.entries().rbegin()->has_trials()) {
+    open_run_ = entries_.mutable_entries()->rbegin()->mutable_trials();
+  }
+}
+
 void EventBatch::Append(pb::JobEvent event) {
   event.clear_job();
   event.clear_sequence();
   *entries_.add_entries()->mutable_event() = std::move(event);
+  open_run_ = nullptr;
   ++size_;
 }
 
 void EventBatch::AppendTrial(const Trial& trial) {
-  const int64_t micros = absl::ToUnixMicros(trial.time);
-  internal::TrialRun* run = nullptr;
-  if (entries_.entries_size() > 0 && entries_.entries().rbegin()->has_trials()) {
-    internal::TrialRun* last = entries_.mutable_entries()->rbegin()->mutable_trials();
-    const int n = last->gain_size();
-    if (last->phase() == trial.phase && last->first_trial() + n == trial.trial &&
-        last->first_phase_trial() + n == trial.phase_trial &&
-        last->total_trials() == trial.total_trials &&
-        last->candidate_policy() == trial.candidate_policy) {
-      run = last;
-    }
-  }
-  if (run == nullptr) {
+  internal::TrialRun* run = open_run_;
+  if (run == nullptr || trial.trial != next_trial_ || trial.phase_trial != next_phase_trial_ ||
+      trial.phase != run->phase() || trial.total_trials != run->total_trials() ||
+      trial.candidate_policy != run->candidate_policy()) {
     run = entries_.add_entries()->mutable_trials();
     run->set_phase(trial.phase);
     run->set_candidate_policy(std::string(trial.candidate_policy));
@@ -90,16 +116,26 @@ void EventBatch::AppendTrial(const Trial& trial) {
     run->set_first_phase_trial(trial.phase_trial);
     run->set_total_trials(trial.total_trials);
     run->set_gain_sum_before(trial.gain_sum_before);
-    run->set_first_time_micros(micros);
-    last_time_micros_ = micros;
+    run->set_first_time_micros(trial.time_micros);
+    last_time_micros_ = trial.time_micros;
+    const int reserve = static_cast<int>(std::clamp<int64_t>(
+        std::min<int64_t>(expected_trials_ - size_, int64_t{trial.total_trials} - trial.trial + 1),
+        0, 1 << 16));
+    run->mutable_gain()->Reserve(reserve);
+    run->mutable_steps()->Reserve(reserve);
+    run->mutable_reached_goal()->Reserve(reserve);
+    run->mutable_time_delta_micros()->Reserve(reserve);
+    open_run_ = run;
   }
   run->add_gain(trial.gain);
   run->add_steps(trial.steps);
   run->add_reached_goal(trial.reached_goal);
   // Clocks may step back; a delta never does.
   run->add_time_delta_micros(static_cast<uint32_t>(
-      std::clamp<int64_t>(micros - last_time_micros_, 0, int64_t{UINT32_MAX})));
-  last_time_micros_ = std::max(micros, last_time_micros_);
+      std::clamp<int64_t>(trial.time_micros - last_time_micros_, 0, int64_t{UINT32_MAX})));
+  last_time_micros_ = std::max(trial.time_micros, last_time_micros_);
+  next_trial_ = trial.trial + 1;
+  next_phase_trial_ = trial.phase_trial + 1;
   ++size_;
 }
 

@@ -33,8 +33,15 @@ inline double RunningAverage(double gain_sum, int32_t trials) { return gain_sum 
 
 class EventBatch {
  public:
-  // An empty batch whose first event will have `first_sequence`.
-  explicit EventBatch(int64_t first_sequence) : first_(first_sequence) {}
+  // An empty batch whose first event will have `first_sequence`. A run of
+  // trials reserves room for `expected_trials` at once.
+  explicit EventBatch(int64_t first_sequence, int64_t expected_trials = 0)
+      : first_(first_sequence), expected_trials_(expected_trials) {}
+
+  EventBatch(const EventBatch& other) { *this = other; }
+  EventBatch(EventBatch&& other) noexcept { *this = std::move(other); }
+  EventBatch& operator=(const EventBatch& other);
+  EventBatch& operator=(EventBatch&& other) noexcept;
 
   // The events given, which must be numbered consecutively (DATA_LOSS
   // otherwise).
@@ -65,7 +72,7 @@ class EventBatch {
     double gain_sum_before = 0;
     int32_t steps = 0;
     bool reached_goal = false;
-    absl::Time time;
+    int64_t time_micros = 0;  // Since the Unix epoch.
   };
   // Appends a trial event as the next sequence number.
   void AppendTrial(const Trial& trial);
@@ -83,10 +90,18 @@ class EventBatch {
   std::string Encode() const { return entries_.SerializeAsString(); }
 
  private:
-  int64_t first_;
+  // Points open_run_ at this batch's own last run, after a copy or move.
+  void ReopenLastRun(bool was_open);
+
+  int64_t first_ = 1;
   int64_t size_ = 0;
+  int64_t expected_trials_ = 0;
   policyreuse::internal::StoredEvents entries_;
-  // Of the last trial appended, to extend its run.
+  // The run the next trial may extend (the last entry, or null), and what
+  // that trial must be to extend it.
+  policyreuse::internal::TrialRun* open_run_ = nullptr;
+  int32_t next_trial_ = 0;
+  int32_t next_phase_trial_ = 0;
   int64_t last_time_micros_ = 0;
 };
 

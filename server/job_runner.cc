@@ -40,7 +40,7 @@ class EventSink {
         stored_(stored),
         next_(next),
         options_(options),
-        pending_(stored + 1) {}
+        pending_(stored + 1, options.event_batch) {}
 
   // Numbers an event of the deterministic run. One whose number is already
   // stored (a resumed job regenerating what it had written) is dropped.
@@ -49,10 +49,9 @@ class EventSink {
     *event.mutable_time() = Now();
     pending_.Append(std::move(event));
   }
-  // The same for a trial, stamped `now`.
-  void EmitTrial(EventBatch::Trial trial, absl::Time now) {
+  // The same for a trial.
+  void EmitTrial(const EventBatch::Trial& trial) {
     if (next_++ <= stored_) return;
-    trial.time = now;
     pending_.AppendTrial(trial);
   }
 
@@ -71,21 +70,17 @@ class EventSink {
   bool caught_up() const { return next_ > stored_; }
   int64_t last_emitted() const { return next_ - 1; }
 
-  // Stores pending events when enough have gathered or, as of `now`, enough
-  // time passed. Sets *cancel_requested when a cancel was recorded in the
-  // store.
-  absl::Status MaybeFlush(bool* cancel_requested, absl::Time now) {
-    if (pending_.size() < options_.event_batch && now - last_flush_ < options_.flush_interval) {
-      return absl::OkStatus();
-    }
-    return Flush(cancel_requested);
+  // Whether enough events have gathered, or, as of `now`, enough time has
+  // passed, to store them.
+  bool FlushDue(absl::Time now) const {
+    return pending_.size() >= options_.event_batch || now >= next_flush_;
   }
 
   // Stores the job row and the pending events (with `checkpoint`, covering
   // them all, when given) in one transaction, then publishes the events.
   // While catching up there is nothing new to store.
   absl::Status Flush(bool* cancel_requested, const std::string* checkpoint = nullptr) {
-    last_flush_ = absl::Now();
+    next_flush_ = absl::Now() + options_.flush_interval;
     if (pending_.empty() && checkpoint == nullptr) return absl::OkStatus();
     job_.set_last_sequence(pending_.last_sequence());
     auto cancel =
@@ -117,7 +112,7 @@ class EventSink {
     if (pending_.empty()) return;
     stored_ = pending_.last_sequence();
     stream_.Publish(std::make_shared<const EventBatch>(std::move(pending_)));
-    pending_ = EventBatch(stored_ + 1);
+    pending_ = EventBatch(stored_ + 1, options_.event_batch);
   }
 
   Store& store_;
@@ -129,7 +124,7 @@ class EventSink {
   const RunnerOptions& options_;
   EventBatch pending_;  // Events stored_ + 1 ...
   std::vector<pb::JobEvent> final_;
-  absl::Time last_flush_ = absl::Now();
+  absl::Time next_flush_ = absl::Now() + options_.flush_interval;
 };
 
 pb::Phase ToProto(ReusePhase phase) {
@@ -183,6 +178,9 @@ class JobObserver final : public PolicyReuseObserver {
 
   bool OnTrial(ReusePhase phase, int candidate, int trial, int phase_trial,
                const TrialOutcome& outcome) override {
+    // One clock read a trial, shared by the event, the flush and the
+    // checkpoint decisions.
+    now_ = absl::Now();
     EventBatch::Trial t;
     t.gain_sum_before = gain_sum_;
     gain_sum_ += outcome.gain;
@@ -190,10 +188,11 @@ class JobObserver final : public PolicyReuseObserver {
     if (candidate >= 0) t.candidate_policy = job_.spec().candidate_policies(candidate);
     t.trial = trial + 1;
     t.phase_trial = phase_trial + 1;
-    t.total_trials = job_.spec().total_trials().value();
+    t.total_trials = total_trials_;
     t.gain = outcome.gain;
     t.steps = outcome.steps;
     t.reached_goal = outcome.reached_goal;
+    t.time_micros = absl::ToUnixMicros(now_);
     pb::JobProgress* p = job_.mutable_progress();
     // Progress never moves backwards, also while a resumed run catches up.
     if (t.trial > p->trials_done()) {
@@ -201,9 +200,9 @@ class JobObserver final : public PolicyReuseObserver {
       p->set_phase(t.phase);
       p->set_average_gain(RunningAverage(gain_sum_, t.trial));
     }
-    const absl::Time now = absl::Now();
-    sink_.EmitTrial(t, now);
-    if (!Check(sink_.MaybeFlush(&cancel_requested_, now)) || !error_.ok()) return false;
+    sink_.EmitTrial(t);
+    if (sink_.FlushDue(now_) && !Check(sink_.Flush(&cancel_requested_))) return false;
+    if (!error_.ok()) return false;
     if (cancelled()) return false;
     if (control_.stop != nullptr && control_.stop->load()) {
       // Stopping: take a checkpoint at the next boundary where one can be
@@ -237,7 +236,7 @@ class JobObserver final : public PolicyReuseObserver {
   bool WantsCheckpoint(int trials_done) override {
     if (!sink_.caught_up() || !error_.ok()) return false;
     return stopping_ || trials_done - last_checkpoint_trials_ >= options_.checkpoint_trials ||
-           absl::Now() - last_checkpoint_time_ >= options_.checkpoint_interval;
+           now_ >= next_checkpoint_time_;
   }
 
   void OnCheckpoint(const PolicyReuseCheckpoint& checkpoint) override {
@@ -253,7 +252,7 @@ class JobObserver final : public PolicyReuseObserver {
     const std::string bytes = c.SerializeAsString();
     const absl::Status s = sink_.Flush(&cancel_requested_, &bytes);
     last_checkpoint_trials_ = checkpoint.trials_done;
-    last_checkpoint_time_ = absl::Now();
+    next_checkpoint_time_ = absl::Now() + options_.checkpoint_interval;
     if (stopping_) {
       // Leaving either way; a failed checkpoint only means the next start
       // resumes from the one before, and the job stays RUNNING for it.
@@ -280,7 +279,9 @@ class JobObserver final : public PolicyReuseObserver {
   const RunnerOptions& options_;
   double gain_sum_;
   int last_checkpoint_trials_;
-  absl::Time last_checkpoint_time_ = absl::Now();
+  const int32_t total_trials_ = job_.spec().total_trials().value();
+  absl::Time now_ = absl::Now();  // Of the latest trial.
+  absl::Time next_checkpoint_time_ = now_ + options_.checkpoint_interval;
   bool cancel_requested_ = false;
   bool stopping_ = false;
   bool checkpointed_at_stop_ = false;

@@ -62,6 +62,7 @@ ABSL_FLAG(int, clients, 50, "submit: concurrent clients.");
 ABSL_FLAG(int, submits_per_client, 20, "submit: SubmitTask calls per client.");
 ABSL_FLAG(int, solo_submits, 200, "submit: calls of the single-client baseline.");
 ABSL_FLAG(int, paper_jobs, 60, "jobs: number of jobs with the paper's parameters.");
+ABSL_FLAG(int, idle_watchers, 1000, "idle: watchers of a queued job.");
 ABSL_FLAG(int, workers, 2, "--workers of the server (and threads of the in-process baseline).");
 ABSL_FLAG(int, timeout_seconds, 300, "Deadline of each measured run; it is abandoned after.");
 ABSL_FLAG(int, converge_trials_per_alpha, 20000,
@@ -963,6 +964,89 @@ std::string CpuModel() {
 
 }  // namespace
 
+// idle: N watchers of a job that waits in the queue (the one worker is
+// busy with a long job): the server's threads and CPU while they wait, and
+// how soon they all hear the job's end when it is cancelled.
+int ScenarioIdle(const Config& config) {
+  const int n = absl::GetFlag(FLAGS_quick) ? 20 : absl::GetFlag(FLAGS_idle_watchers);
+  std::printf("\n## idle: %d watchers of a queued job\n\n", n);
+  BenchServer server(config.prserver,
+                     Flags(config, {"--workers=1", absl::StrCat("--max_watchers_per_job=", n),
+                                    absl::StrCat("--max_watchers=", n)}));
+  if (auto s = server.Start(); !s.ok()) {
+    std::printf("cannot start prserver: %s\n", std::string(s.message()).c_str());
+    return 1;
+  }
+  auto control = server.NewStub();
+  pb::JobSpec hog = OmegaSpec(2);
+  hog.mutable_total_trials()->set_value(100000000);
+  hog.set_skip_library(true);
+  auto running = Submit(*control, hog);
+  auto queued = Submit(*control, hog);
+  if (!running.ok() || !queued.ok()) {
+    std::printf("cannot submit\n");
+    return 1;
+  }
+  absl::SleepFor(absl::Milliseconds(500));
+  const int threads_before =
+      static_cast<int>(policy_reuse::bench::SampleThreads(server.pid()).size());
+  // 100 streams per connection, each opened and read up to its first event
+  // (QUEUED), so the server has admitted it.
+  std::vector<std::unique_ptr<Stub>> stubs;
+  struct Open {
+    grpc::ClientContext context;
+    std::unique_ptr<grpc::ClientReader<pb::JobEvent>> reader;
+  };
+  std::vector<std::unique_ptr<Open>> watches;
+  int opened = 0;
+  for (int i = 0; i < n; ++i) {
+    if (i % 100 == 0) stubs.push_back(server.NewStub());
+    auto w = std::make_unique<Open>();
+    pb::WatchJobRequest request;
+    request.set_name(queued->name());
+    w->reader = stubs.back()->WatchJob(&w->context, request);
+    pb::JobEvent first;
+    if (w->reader->Read(&first)) ++opened;
+    watches.push_back(std::move(w));
+  }
+  absl::SleepFor(absl::Seconds(1));
+  const int threads_after =
+      static_cast<int>(policy_reuse::bench::SampleThreads(server.pid()).size());
+  const auto threads0 = policy_reuse::bench::SampleThreads(server.pid());
+  const CpuSample before = SampleCpu(server.pid());
+  absl::SleepFor(absl::Seconds(5));
+  const CpuUse idle = CpuBetween(before, SampleCpu(server.pid()));
+  // The server's CPU less its busy worker's: what the waiting watchers cost.
+  const auto threads1 = policy_reuse::bench::SampleThreads(server.pid());
+  const auto worker = policy_reuse::bench::BusiestThread(threads0, threads1, "");
+  const double worker_cpu = worker ? worker->on_cpu : 0;
+  pb::CancelJobRequest cancel;
+  cancel.set_name(queued->name());
+  grpc::ClientContext cancel_context;
+  SetDeadline(cancel_context, absl::Seconds(30));
+  pb::Job out;
+  const double cancelled_at = WallNow();
+  (void)control->CancelJob(&cancel_context, cancel, &out);
+  int ended_ok = 0;
+  for (auto& w : watches) {
+    pb::JobEvent e;
+    while (w->reader->Read(&e)) {
+    }
+    if (w->reader->Finish().ok()) ++ended_ok;
+  }
+  const double all_ended_ms = (WallNow() - cancelled_at) * 1000;
+  Table table({"watchers open", "server threads before / with them",
+               "server CPU s in 5 s (all / "
+               "less the busy worker)",
+               "all heard the cancel after ms", "ended OK", "peak RSS MB"});
+  table.AddRow({Count(opened), absl::StrCat(threads_before, " / ", threads_after),
+                absl::StrCat(Fixed(idle.server, 2), " / ", Fixed(idle.server - worker_cpu, 2)),
+                Fixed(all_ended_ms, 0), Count(ended_ok),
+                Fixed(policy_reuse::bench::PeakRssMb(server.pid()), 0)});
+  std::printf("%s", table.ToString().c_str());
+  return opened == n && ended_ok == n ? 0 : 1;
+}
+
 int main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
       "pr_bench_service: end-to-end figures of a real prserver over loopback gRPC. "
@@ -995,8 +1079,10 @@ int main(int argc, char** argv) {
       failures += ScenarioSubmit(config);
     } else if (name == "jobs") {
       failures += ScenarioJobs(config);
+    } else if (name == "idle") {
+      failures += ScenarioIdle(config);
     } else {
-      std::printf("unknown scenario '%s' (watch, submit, jobs)\n", name.c_str());
+      std::printf("unknown scenario '%s' (watch, submit, jobs, idle)\n", name.c_str());
       return 2;
     }
     std::printf("\n(%s took %.1f s; load average now %.2f)\n", name.c_str(),

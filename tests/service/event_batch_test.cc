@@ -47,7 +47,7 @@ Made MakeTrials(int n, int switch_at) {
     m.averages.push_back(sum / i);
     t.steps = 3 + i % 50;
     t.reached_goal = i % 3 != 0;
-    t.time = t0 + absl::Microseconds(i * 3);
+    t.time_micros = absl::ToUnixMicros(t0 + absl::Microseconds(i * 3));
     m.batch.AppendTrial(t);
     if (i == switch_at) m.batch.Append(Scored("policies/pi1", 0.25));
   }
@@ -123,6 +123,37 @@ TEST(EventBatchTest, TrialsTakeFarLessThanAJobEventEach) {
   const size_t batched = m.batch.Encode().size();
   EXPECT_LT(batched, 10000u * 16) << "bytes per trial: " << batched / 10000.0;
   EXPECT_LT(batched * 4, one_per_row);
+}
+
+// What the job's sink does at its end: a copy of the pending batch, with
+// more appended, leaves the original as it was.
+TEST(EventBatchTest, CopiesAndMovesAreIndependent) {
+  Made m = MakeTrials(100, 200);  // One open run of trials.
+  const std::string before = m.batch.Encode();
+  EventBatch copy = m.batch;
+  EventBatch::Trial next;
+  next.phase = pb::SELECTION;
+  next.candidate_policy = "policies/pi1";
+  next.trial = 101;
+  next.phase_trial = 101;
+  next.total_trials = 100;
+  next.gain = 1;
+  copy.AppendTrial(next);
+  EXPECT_EQ(m.batch.Encode(), before);
+  EXPECT_EQ(copy.size(), m.batch.size() + 1);
+  EventBatch moved = std::move(copy);
+  next.trial = 102;
+  next.phase_trial = 102;
+  moved.AppendTrial(next);
+  std::vector<pb::JobEvent> events;
+  moved.ExpandAfter("jobs/1", 0, &events);
+  ASSERT_EQ(events.size(), 102u);
+  EXPECT_EQ(events.back().trial().trial(), 102);
+  EXPECT_EQ(events.back().sequence(), 104);
+  // The appended trials extended the copied run: one run, so they were
+  // numbered on from it.
+  EXPECT_EQ(events[100].trial().phase_trial(), 101);
+  EXPECT_LT(moved.Encode().size(), before.size() + 40);
 }
 
 TEST(EventBatchTest, DamagedRowsAreDataLoss) {

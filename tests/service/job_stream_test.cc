@@ -25,7 +25,7 @@ std::shared_ptr<const EventBatch> Batch(int64_t first, int64_t last) {
     t.total_trials = 1000000;
     t.gain = 0.5;
     t.gain_sum_before = 0.5 * static_cast<double>(s - 1);
-    t.time = absl::FromUnixSeconds(1700000000);
+    t.time_micros = int64_t{1700000000} * 1000000;
     batch->AppendTrial(t);
   }
   return batch;
