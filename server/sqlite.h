@@ -6,6 +6,8 @@
 #include <sqlite3.h>
 
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -41,20 +43,31 @@ class Connection {
 
   // Runs one or more statements that take no parameters.
   absl::Status Exec(absl::string_view sql);
+  // A statement for one SQL text. Statements are kept once used (up to
+  // kCachedStatements texts) and handed out again, reset, so the queries a
+  // server runs over and over are compiled once; a text that is being used
+  // by another Statement at the same time gets a fresh one.
   absl::StatusOr<Statement> Prepare(absl::string_view sql);
   int64_t LastInsertRowId() const;
   int Changes() const;
   sqlite3* raw() { return db_; }
 
  private:
+  friend class Statement;
+  static constexpr size_t kCachedStatements = 64;
   explicit Connection(sqlite3* db) : db_(db) {}
+  // Takes back a statement that is done with; it is reset here.
+  void Release(std::string sql, sqlite3_stmt* stmt);
+
   sqlite3* db_;
+  std::map<std::string, sqlite3_stmt*, std::less<>> idle_;
 };
 
 // A prepared statement. Bind indexes count from 1; column indexes from 0.
 class Statement {
  public:
-  Statement(Statement&& other) noexcept : stmt_(other.stmt_), db_(other.db_) {
+  Statement(Statement&& other) noexcept
+      : stmt_(other.stmt_), db_(other.db_), owner_(other.owner_), sql_(std::move(other.sql_)) {
     other.stmt_ = nullptr;
   }
   Statement& operator=(Statement&&) = delete;
@@ -80,9 +93,12 @@ class Statement {
 
  private:
   friend class Connection;
-  Statement(sqlite3_stmt* stmt, sqlite3* db) : stmt_(stmt), db_(db) {}
+  Statement(sqlite3_stmt* stmt, sqlite3* db, Connection* owner, std::string sql)
+      : stmt_(stmt), db_(db), owner_(owner), sql_(std::move(sql)) {}
   sqlite3_stmt* stmt_;
   sqlite3* db_;
+  Connection* owner_;  // Takes the statement back when this one is done.
+  std::string sql_;
 };
 
 // Maps a SQLite result code to a status; constraint violations become

@@ -77,6 +77,10 @@ TEST_F(RestartTest, RunningAndQueuedJobsFinishAfterGracefulRestart) {
 TEST_F(RestartTest, RunningJobSurvivesACrash) {
   pb::JobSpec spec = OfficeSpec(12, 15, 13);
   spec.mutable_total_trials()->set_value(30000);
+  // Slow by construction (it never learns, so every trial walks up to H =
+  // 1000 steps: seconds in all), so the crash always finds it running.
+  spec.mutable_gamma()->set_value(0);
+  spec.mutable_horizon()->set_value(1000);
   const pb::Job job = Submit(*stub_, spec);
   const WatchResult before = Watch(*stub_, job.name(), 0, 1000);
   ASSERT_EQ(before.events.size(), 1000u);
