@@ -20,6 +20,13 @@ set(PR_SANITIZER "" CACHE STRING "Sanitizer this tree is built with, if any")
 find_package(absl REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+# pcg-cpp (header only, no CMake or pkg-config file in Debian): the random
+# engine of common/random.h.
+find_path(PCG_INCLUDE_DIR pcg_random.hpp DOC "folder holding pcg-cpp's pcg_random.hpp")
+if(NOT PCG_INCLUDE_DIR)
+  message(FATAL_ERROR "pcg_random.hpp (pcg-cpp) not found: install Debian's libpcg-cpp-dev "
+                      "(bash deploy/setup.sh does), or pass -DPCG_INCLUDE_DIR=<folder>")
+endif()
 
 enable_testing()
 

@@ -2,10 +2,13 @@
 # Policy Reuse and experiments. Knows nothing of gRPC or SQLite.
 # The Q table and its file formats alone, for clients that read and write
 # exported policies without the rest of the core.
+# (q_table.h breaks ties with common/random.h, hence pcg-cpp here.)
+add_library(pr_pcg INTERFACE)
+target_include_directories(pr_pcg SYSTEM INTERFACE ${PCG_INCLUDE_DIR})
 add_library(pr_codec policy_codec.cc q_table.cc)
 target_include_directories(pr_codec PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pr_codec
-  PUBLIC absl::status absl::statusor absl::strings
+  PUBLIC pr_pcg absl::status absl::statusor absl::strings
   PRIVATE nlohmann_json::nlohmann_json
 )
 

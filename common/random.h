@@ -2,14 +2,21 @@
 //
 // Every run of an experiment draws from its own stream, derived from the
 // experiment seed and the run's index only, so results never depend on how
-// runs are scheduled across threads. The engine is the standard
-// std::mt19937_64 (its output sequence is fixed by the C++ standard); the
-// conversions below are written out because the standard distributions are
-// allowed to differ between library implementations.
+// runs are scheduled across threads. The engine is pcg-cpp's `pcg64`
+// (O'Neill's PCG XSL-RR 128/64: a 128-bit LCG with a selectable odd
+// increment, 64-bit output), about 2 ns a draw where std::mt19937_64 took 6
+// (docs/performance.md); its output sequence is fixed by its published
+// algorithm, not by a library implementation. The conversions below are
+// written out because the standard distributions are allowed to differ
+// between library implementations.
+//
+// Thread safety: an Rng is a plain value; use one per thread (each run of an
+// experiment has its own).
 #ifndef POLICY_REUSE_COMMON_RANDOM_H_
 #define POLICY_REUSE_COMMON_RANDOM_H_
 
 #include <cstdint>
+#include <pcg_random.hpp>
 #include <random>
 #include <string>
 
@@ -17,10 +24,33 @@
 
 namespace policy_reuse {
 
-using Rng = std::mt19937_64;
+// pcg64 itself, plus access to its state for SaveRngState/LoadRngState.
+// (Debian's pcg-cpp 0.98.1 cannot print or read pcg64 through its own
+// operator<< and >>: they do not compile for a 128-bit state, and its
+// 128-bit reader fails on a number that ends the text. Upstream fixed both
+// after that release; SaveRngState writes the same text they do.)
+class Rng : public pcg64 {
+ public:
+  using pcg64::pcg64;
 
-// A generator for `stream` of the experiment seeded with `seed`. Distinct
-// (seed, stream) pairs give statistically independent sequences.
+ private:
+  friend std::string SaveRngState(const Rng& rng);
+  friend absl::Status LoadRngState(const std::string& state, Rng& rng);
+};
+
+// A generator for `stream` of the experiment seeded with `seed`: a pure
+// function of the pair. Distinct pairs give statistically independent
+// sequences.
+//
+// Both halves of pcg64's set-up come from the pair: std::seed_seq (whose
+// mixing the C++ standard fixes exactly) turns (seed, stream) into eight
+// 32-bit words, four for the 128-bit starting state and four for the 127-bit
+// stream selector (the LCG's odd increment). Using `stream` as the selector
+// directly would be the obvious choice and a poor one: PCG streams that
+// differ only in their increment, from related states, give correlated
+// outputs, and our streams are small consecutive integers (2 * run and
+// 2 * run + 1) under one seed. Hashed, two pairs share neither a state nor
+// an increment except by a 2^-127 chance.
 inline Rng MakeRng(uint64_t seed, uint64_t stream) {
   std::seed_seq seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
                     static_cast<uint32_t>(stream), static_cast<uint32_t>(stream >> 32),
@@ -28,9 +58,16 @@ inline Rng MakeRng(uint64_t seed, uint64_t stream) {
   return Rng(seq);
 }
 
-// The full state of `rng` as text (the standard's operator<< form), and
-// back: a generator restored with LoadRngState continues the exact sequence
-// of the one saved. INVALID_ARGUMENT on text that is not such a state.
+// The full state of `rng` as text, and back: a generator restored with
+// LoadRngState continues the exact sequence of the one saved. The text is
+// pcg-cpp's own form, three decimal numbers separated by single spaces: the
+// LCG multiplier (always pcg64's, so the text names its engine), the
+// increment and the state. It is written digit by digit, so no locale can
+// change it. LoadRngState accepts exactly that form, what SaveRngState
+// writes, and answers INVALID_ARGUMENT on anything else: a short, garbled or
+// padded state, a number of 2^128 or more, an even increment, another
+// engine's state (such as a std::mt19937_64 state from a checkpoint written
+// before the engine changed).
 std::string SaveRngState(const Rng& rng);
 absl::Status LoadRngState(const std::string& state, Rng& rng);
 

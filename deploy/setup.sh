@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   cmake ninja-build g++ pkg-config
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto
-  libabsl-dev libsqlite3-dev sqlite3 nlohmann-json3-dev libcli11-dev
+  libabsl-dev libsqlite3-dev sqlite3 nlohmann-json3-dev libcli11-dev libpcg-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-grpcio python3-grpc-tools
   # deploy/sanitize.sh and deploy/fuzz.sh: clang with libFuzzer and the

@@ -33,12 +33,20 @@ TEST_F(FlowTest, SubmitWatchFetchAndReuse) {
 
   // Selection scores every candidate on 25 trials, in order, then reuse.
   std::vector<std::string> scored;
+  std::string best;  // The first candidate of highest W_i.
+  double best_score = 0;
   std::string selected;
   int selection_trials = 0;
   double last_average = 0;
   int last_trial = 0;
   for (const pb::JobEvent& e : watched.events) {
-    if (e.has_candidate_scored()) scored.push_back(e.candidate_scored().policy());
+    if (e.has_candidate_scored()) {
+      scored.push_back(e.candidate_scored().policy());
+      if (best.empty() || e.candidate_scored().similarity() > best_score) {
+        best = e.candidate_scored().policy();
+        best_score = e.candidate_scored().similarity();
+      }
+    }
     if (e.has_selected()) selected = e.selected().policy();
     if (e.has_trial()) {
       EXPECT_EQ(e.trial().trial(), last_trial + 1);
@@ -53,9 +61,10 @@ TEST_F(FlowTest, SubmitWatchFetchAndReuse) {
   EXPECT_EQ(scored, (std::vector<std::string>{"policies/omega1", "policies/omega2",
                                               "policies/omega3", "policies/omega4"}));
   EXPECT_EQ(selection_trials, 100);
-  // The paper's result: the policy of the task in the same room (or the one
-  // next door) is the most similar.
-  EXPECT_TRUE(selected == "policies/omega4" || selected == "policies/omega1") << selected;
+  // Policy Reuse picks the most similar candidate. Which one that is, is a
+  // random outcome of one seed (Omega4 in most runs, not all); the paper's
+  // result over many runs is checked in tests/core/paper_results_test.cc.
+  EXPECT_EQ(selected, best);
 
   grpc::ClientContext get_context;
   pb::GetJobRequest get;
