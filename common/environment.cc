@@ -1,7 +1,10 @@
 #include "common/environment.h"
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -11,6 +14,41 @@ namespace {
 
 constexpr double kDx[kNumActions] = {0, 1, 0, -1};
 constexpr double kDy[kNumActions] = {-1, 0, 1, 0};
+
+// The neighbourhood of Environment::walls_near_: cells (cx + dx, cy + dy)
+// for dx, dy in [-kReach, kReach], bit kSide * (dy + kReach) + (dx + kReach).
+constexpr int kReach = 2;
+constexpr int kSide = 2 * kReach + 1;
+static_assert(kSide * kSide <= 32);
+
+// kColumns[lo][hi]: the bits of columns lo..hi (0-based in the
+// neighbourhood) of its first row; kRows[lo][hi]: the first bit of each of
+// rows lo..hi. Their product is the rectangle of columns lo..hi by rows
+// lo..hi (no carries: each row's bits stay within its kSide bits).
+using SpanTable = std::array<std::array<uint32_t, kSide>, kSide>;
+constexpr SpanTable MakeSpans(int stride) {
+  SpanTable t{};
+  for (int lo = 0; lo < kSide; ++lo) {
+    for (int hi = lo; hi < kSide; ++hi) {
+      for (int i = lo; i <= hi; ++i) t[lo][hi] |= uint32_t{1} << (stride * i);
+    }
+  }
+  return t;
+}
+constexpr SpanTable kColumns = MakeSpans(1);
+constexpr SpanTable kRows = MakeSpans(kSide);
+
+// Exact floor and ceiling of a double well inside int's range, without
+// std::floor: on x86-64 before SSE4.1 there is no rounding instruction, so
+// these are a truncating conversion and a compare.
+inline int FloorToInt(double v) {
+  const int t = static_cast<int>(v);
+  return t - (v < t ? 1 : 0);
+}
+inline int CeilToInt(double v) {
+  const int t = static_cast<int>(v);
+  return t + (v > t ? 1 : 0);
+}
 
 }  // namespace
 
@@ -60,7 +98,23 @@ absl::StatusOr<Environment> Environment::Create(const GridMap& map, const Task& 
 
 Environment::Environment(const GridMap& map, std::vector<uint8_t> goal,
                          std::vector<int> start_cells, Dynamics dynamics)
-    : map_(map), goal_(std::move(goal)), start_cells_(std::move(start_cells)), dynamics_(dynamics) {
+    : map_(map),
+      goal_(std::move(goal)),
+      start_cells_(std::move(start_cells)),
+      walls_near_(map_.num_cells(), ~uint32_t{0}),
+      dynamics_(dynamics) {
+  for (const int cell : map_.free_cells()) {
+    const Cell c = map_.CellAt(cell);
+    uint32_t bits = 0;
+    for (int dy = -kReach; dy <= kReach; ++dy) {
+      for (int dx = -kReach; dx <= kReach; ++dx) {
+        if (map_.IsWall(c.x + dx, c.y + dy)) {
+          bits |= uint32_t{1} << (kSide * (dy + kReach) + (dx + kReach));
+        }
+      }
+    }
+    walls_near_[cell] = bits;
+  }
   const Cell c = map_.CellAt(start_cells_.front());
   position_ = {c.x + 0.5, c.y + 0.5};
 }
@@ -77,7 +131,7 @@ int Environment::Reset(Rng& rng) {
   return cell;
 }
 
-bool Environment::MoveIsBlocked(Position from, Position to) const {
+bool Environment::MoveIsBlockedReference(Position from, Position to) const {
   // The cells whose closed squares can touch the segment: those under its
   // bounding box, plus the neighbour below a coordinate that is exactly an
   // integer (the segment then lies on that neighbour's edge).
@@ -108,14 +162,67 @@ StepResult Environment::Step(Action action, Rng& rng) {
 }
 
 StepResult Environment::StepWithNoise(Action action, double noise_x, double noise_y) {
-  const Position to{position_.x + kDx[action] * dynamics_.step_size + noise_x,
-                    position_.y + kDy[action] * dynamics_.step_size + noise_y};
-  if (!MoveIsBlocked(position_, to)) position_ = to;
+  const Position from = position_;
+  const Position to{from.x + kDx[action] * dynamics_.step_size + noise_x,
+                    from.y + kDy[action] * dynamics_.step_size + noise_y};
   StepResult result;
-  result.state = StateOf(position_);
+  // Valid dynamics always move less than 1.5 on each axis (step_size <= 1,
+  // noise < 0.5); only a test's StepWithNoise can go further, and takes the
+  // reference test.
+  if (std::abs(to.x - from.x) < 1.5 && std::abs(to.y - from.y) < 1.5) [[likely]] {
+    const int cx = FloorToInt(from.x);
+    const int cy = FloorToInt(from.y);
+    const int ex = FloorToInt(to.x);
+    const int ey = FloorToInt(to.y);
+    const int from_state = map_.Index(Cell{cx, cy});
+    if (MoveIsBlocked(from, to, Cell{cx, cy}, Cell{ex, ey}, walls_near_[from_state])) {
+      result.state = from_state;
+    } else {
+      position_ = to;
+      result.state = map_.Index(Cell{ex, ey});
+    }
+  } else {
+    if (!MoveIsBlockedReference(from, to)) position_ = to;
+    result.state = StateOf(position_);
+  }
   result.terminal = goal_[result.state] != 0;
   result.reward = result.terminal ? 1.0 : 0.0;
   return result;
+}
+
+bool Environment::MoveIsBlocked(Position from, Position to, Cell from_cell, Cell to_cell,
+                                uint32_t walls_near) {
+  // The same answer as MoveIsBlockedReference, bit for bit, with most of its
+  // work skipped. A move of less than 1.5 per axis has its bounding box
+  // within the 5 x 5 cells around `from_cell`, so `walls_near` holds every
+  // wall cell the reference could try: when it is 0 (a cell in the middle
+  // of a room) no move from here can be blocked.
+  if (walls_near == 0) return false;
+  // The commonest blocked move ends inside a wall cell. The reference always
+  // tries that cell (it lies under the bounding box) and always finds it
+  // touched, rounding included: with b in [X, X + 1), X + 1 - a.x >= b.x -
+  // a.x and a.x - X >= a.x - b.x hold for the rounded differences too
+  // (rounding is monotonic), so in SegmentTouchesCell every entering t is
+  // <= 1 and every leaving t >= 1. No division needed.
+  const int ox = to_cell.x - from_cell.x + kReach;
+  const int oy = to_cell.y - from_cell.y + kReach;
+  if ((walls_near >> (kSide * oy + ox)) & 1) return true;
+  // Otherwise run the reference's own test on the wall cells under the
+  // bounding box, found with one mask instead of a loop over the box. Its
+  // cell range on each axis is ceil(lo) - 1 .. floor(hi), as in the
+  // reference: the neighbour below an integer lo touches the segment too.
+  const int x_lo = CeilToInt(std::min(from.x, to.x)) - 1 - from_cell.x + kReach;
+  const int x_hi = std::max(from_cell.x, to_cell.x) - from_cell.x + kReach;
+  const int y_lo = CeilToInt(std::min(from.y, to.y)) - 1 - from_cell.y + kReach;
+  const int y_hi = std::max(from_cell.y, to_cell.y) - from_cell.y + kReach;
+  uint32_t candidates = walls_near & (kColumns[x_lo][x_hi] * kRows[y_lo][y_hi]);
+  while (candidates != 0) {
+    const int bit = std::countr_zero(candidates);
+    const Cell c{from_cell.x + bit % kSide - kReach, from_cell.y + bit / kSide - kReach};
+    if (SegmentTouchesCell(from, to, c)) return true;
+    candidates &= candidates - 1;
+  }
+  return false;
 }
 
 }  // namespace policy_reuse

@@ -64,6 +64,13 @@ class Environment {
   // so tests can check the geometry exactly.
   StepResult StepWithNoise(Action action, double noise_x, double noise_y);
 
+  // The obstacle test's definition, kept as the reference that the fast test
+  // inside Step must match bit for bit: true when the closed segment from
+  // `from` to `to` touches the closed square of a wall cell (or of a cell
+  // outside the map). Tries SegmentTouchesCell on every wall cell under the
+  // segment's bounding box. Exposed for tests.
+  bool MoveIsBlockedReference(Position from, Position to) const;
+
   Position position() const { return position_; }
   int state() const { return StateOf(position_); }
   // Places the robot; `p` must lie in a free cell.
@@ -73,11 +80,22 @@ class Environment {
   Environment(const GridMap& map, std::vector<uint8_t> goal, std::vector<int> start_cells,
               Dynamics dynamics);
   int StateOf(Position p) const;
-  bool MoveIsBlocked(Position from, Position to) const;
+  // The obstacle test of Step, for a move of less than 1.5 on each axis
+  // from `from` (in `from_cell`, whose walls_near_ is `walls_near`) to `to`
+  // (in `to_cell`). Equals MoveIsBlockedReference(from, to).
+  static bool MoveIsBlocked(Position from, Position to, Cell from_cell, Cell to_cell,
+                            uint32_t walls_near);
 
   GridMap map_;
   std::vector<uint8_t> goal_;
   std::vector<int> start_cells_;
+  // For each free cell, its 5 x 5 neighbourhood (the cell +-2 on each axis)
+  // as a bit mask of wall cells, bit 5 * (dy + 2) + (dx + 2), cells outside
+  // the map counting as walls: every cell a move of less than 1.5 on each
+  // axis can touch (see StepWithNoise). All ones for wall cells: a robot
+  // placed inside a wall (set_position forbids it) then never moves, as with
+  // the reference, whose segment always touches that wall.
+  std::vector<uint32_t> walls_near_;
   Dynamics dynamics_;
   Position position_;
 };

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <string>
 #include <utility>
 #include <vector>
@@ -23,7 +24,7 @@ using ::policy_reuse::testing::ChiSquareCritical;
 using ::policy_reuse::testing::Corridor;
 using ::testing::HasSubstr;
 
-Environment OfficeEnv(Task task = OfficeTaskOmega(), Dynamics dynamics = {}) {
+Environment OfficeEnv(const Task& task = OfficeTaskOmega(), Dynamics dynamics = {}) {
   auto env = Environment::Create(OfficeMap(), task, dynamics);
   EXPECT_TRUE(env.ok()) << env.status();
   return *std::move(env);
@@ -426,6 +427,226 @@ TEST(DynamicsTest, ResetWithManyGoalsUsesRemainingCells) {
   ASSERT_TRUE(env.ok());
   Rng rng = MakeRng(15, 0);
   for (int i = 0; i < 100; ++i) EXPECT_EQ(env->Reset(rng), map.Index(Cell{3, 1}));
+}
+
+// ------------------------------------------------- the fast obstacle test
+//
+// Step runs a faster obstacle test than MoveIsBlockedReference (a per-cell
+// mask of nearby walls and a shortcut for moves ending inside a wall). It
+// must decide every move exactly as the reference does, boundary cases
+// included, or the learning results would change.
+
+// The follow-up paper's office (shared/domains/office-2006.map): fifteen
+// small rooms, one-cell doors and walls, so many moves graze a wall.
+constexpr char kOffice2006[] =
+    "########################\n"
+    "#.....#.....#....#.....#\n"
+    "#.....#.....#..........#\n"
+    "#.....#.....#....#.....#\n"
+    "#####.###.###.##########\n"
+    "#...#..............#...#\n"
+    "#...#..................#\n"
+    "#...#..###.######..#...#\n"
+    "#......#........#..#####\n"
+    "#####..#........#..#...#\n"
+    "#...#..##########..#...#\n"
+    "#......#...#....#..#...#\n"
+    "#...#..#...#.......#...#\n"
+    "#####..##.#######..##.##\n"
+    "#......................#\n"
+    "#......................#\n"
+    "##.####.#######.########\n"
+    "#....#......#....#.....#\n"
+    "#....#......#..........#\n"
+    "#....#......#....#.....#\n"
+    "########################\n";
+
+// A w x h map with a wall border and each inner cell a wall with probability
+// `walls`; at least two free cells.
+GridMap RandomMap(Rng& rng, int w, int h, double walls) {
+  std::string text;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const bool border = x == 0 || y == 0 || x == w - 1 || y == h - 1;
+      const bool forced_free = y == 1 && (x == 1 || x == 2);
+      text += border || (!forced_free && Bernoulli(rng, walls)) ? '#' : '.';
+    }
+    text += '\n';
+  }
+  return ::policy_reuse::testing::ParseOrDie(text);
+}
+
+struct ObstacleCounts {
+  long moves = 0;
+  long blocked = 0;
+  long on_boundary = 0;  // Moves ending on a cell edge (an integer coordinate).
+};
+
+// Moves the robot from `from` with the given noise through StepWithNoise
+// and expects exactly the reference's outcome, bit for bit.
+void ExpectStepMatchesReference(Environment& env, Position from, Action a, double nx, double ny,
+                                ObstacleCounts& counts) {
+  const double dx[] = {0, 1, 0, -1}, dy[] = {-1, 0, 1, 0};
+  const double step = env.dynamics().step_size;
+  // The same expression as Environment::StepWithNoise, so the same rounding.
+  const Position to{from.x + dx[a] * step + nx, from.y + dy[a] * step + ny};
+  const bool blocked = env.MoveIsBlockedReference(from, to);
+  const Position expected = blocked ? from : to;
+  env.set_position(from);
+  const StepResult r = env.StepWithNoise(a, nx, ny);
+  ASSERT_EQ(env.position().x, expected.x)
+      << std::setprecision(17) << "from (" << from.x << ", " << from.y << ") action " << a
+      << " noise " << nx << ", " << ny
+      << (blocked ? ": the reference blocks it" : ": the reference allows it");
+  ASSERT_EQ(env.position().y, expected.y)
+      << std::setprecision(17) << "from (" << from.x << ", " << from.y << ") action " << a
+      << " noise " << nx << ", " << ny;
+  ASSERT_EQ(r.state, env.map().Index(Cell{static_cast<int>(std::floor(expected.x)),
+                                          static_cast<int>(std::floor(expected.y))}));
+  ++counts.moves;
+  counts.blocked += blocked;
+  counts.on_boundary += to.x == std::floor(to.x) || to.y == std::floor(to.y);
+}
+
+Environment EnvOn(const GridMap& map, Dynamics dynamics) {
+  const Task task{"any", {map.CellAt(map.free_cells().front())}};
+  auto env = Environment::Create(map, task, dynamics);
+  EXPECT_TRUE(env.ok()) << env.status();
+  return *std::move(env);
+}
+
+// Every free cell, start points on a grid that includes the cell's edges
+// and its last double before the next cell, every action, and noise on a
+// grid that includes 0, the office's +-0.2 and values that make a move of
+// exactly 1.5 minus a little.
+void ExpectGridMatchesReference(const GridMap& map, Dynamics dynamics, ObstacleCounts& counts) {
+  Environment env = EnvOn(map, dynamics);
+  // The last coordinate is the cell's last double (c + 1 - ulp), computed
+  // from c + 1: c + 0.99999999999999989 would round to c + 1.
+  const std::vector<double> offsets = {0.0, 0.2, 0.5, 0.8, 1.0};
+  const std::vector<double> noise = {-0.49, -0.45, -0.2, -0.1, 0.0, 0.1, 0.2, 0.45, 0.49};
+  const auto coordinate = [](int c, double u) {
+    return u == 1.0 ? std::nextafter(c + 1.0, 0.0) : c + u;
+  };
+  for (const int cell : map.free_cells()) {
+    const Cell c = map.CellAt(cell);
+    for (const double u : offsets) {
+      for (const double v : offsets) {
+        const Position from{coordinate(c.x, u), coordinate(c.y, v)};
+        for (int a = 0; a < kNumActions; ++a) {
+          for (const double nx : noise) {
+            for (const double ny : noise) {
+              ExpectStepMatchesReference(env, from, static_cast<Action>(a), nx, ny, counts);
+              if (::testing::Test::HasFatalFailure()) return;
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+// Random starts and noise, a quarter of them aimed at a cell edge: the
+// noise is chosen to end the move on an integer coordinate.
+void ExpectRandomMovesMatchReference(const GridMap& map, Dynamics dynamics, Rng& rng, int moves,
+                                     ObstacleCounts& counts) {
+  Environment env = EnvOn(map, dynamics);
+  const double dx[] = {0, 1, 0, -1}, dy[] = {-1, 0, 1, 0};
+  const std::vector<int>& free = map.free_cells();
+  for (int i = 0; i < moves; ++i) {
+    const Cell c = map.CellAt(free[UniformIndex(rng, static_cast<uint32_t>(free.size()))]);
+    const Position from{c.x + UniformUnit(rng), c.y + UniformUnit(rng)};
+    const auto a = static_cast<Action>(UniformIndex(rng, kNumActions));
+    const double n = dynamics.noise;
+    double nx = UniformIn(rng, -n, n);
+    double ny = UniformIn(rng, -n, n);
+    if (Bernoulli(rng, 0.25)) {
+      const double x = from.x + dx[a] * dynamics.step_size;
+      const double target = std::round(x + nx);
+      if (std::abs(target - x) < n) nx = target - x;
+    }
+    if (Bernoulli(rng, 0.25)) {
+      const double y = from.y + dy[a] * dynamics.step_size;
+      const double target = std::round(y + ny);
+      if (std::abs(target - y) < n) ny = target - y;
+    }
+    ExpectStepMatchesReference(env, from, a, nx, ny, counts);
+    if (::testing::Test::HasFatalFailure()) return;
+  }
+}
+
+TEST(FastObstacleTest, MatchesReferenceOnAGridOverTheOfficeMaps) {
+  for (const Dynamics dynamics : {Dynamics{}, Dynamics{0.5, 0.49}, Dynamics{1.0, 0.49}}) {
+    ObstacleCounts counts;
+    ExpectGridMatchesReference(OfficeMap(), dynamics, counts);
+    ASSERT_FALSE(HasFatalFailure());
+    ExpectGridMatchesReference(::policy_reuse::testing::ParseOrDie(kOffice2006), dynamics, counts);
+    ASSERT_FALSE(HasFatalFailure());
+    // Both outcomes and the edge cases are well represented.
+    EXPECT_GT(counts.blocked, counts.moves / 10);
+    EXPECT_LT(counts.blocked, counts.moves * 9 / 10);
+    EXPECT_GT(counts.on_boundary, counts.moves / 20);
+  }
+}
+
+TEST(FastObstacleTest, MatchesReferenceOnRandomMovesAndMaps) {
+  Rng rng = MakeRng(16, 0);
+  ObstacleCounts counts;
+  for (const Dynamics dynamics : {Dynamics{}, Dynamics{0.3, 0.45}}) {
+    ExpectRandomMovesMatchReference(OfficeMap(), dynamics, rng, 200000, counts);
+    ASSERT_FALSE(HasFatalFailure());
+    ExpectRandomMovesMatchReference(::policy_reuse::testing::ParseOrDie(kOffice2006), dynamics, rng,
+                                    200000, counts);
+    ASSERT_FALSE(HasFatalFailure());
+  }
+  for (int m = 0; m < 40; ++m) {
+    const int w = 3 + static_cast<int>(UniformIndex(rng, 30));
+    const int h = 3 + static_cast<int>(UniformIndex(rng, 30));
+    const GridMap map = RandomMap(rng, w, h, UniformIn(rng, 0.0, 0.6));
+    const Dynamics dynamics{UniformIn(rng, 0.05, 1.0), UniformIn(rng, 0.0, 0.49)};
+    ExpectRandomMovesMatchReference(map, dynamics, rng, 20000, counts);
+    ASSERT_FALSE(HasFatalFailure()) << "map\n" << map.ToText();
+  }
+  EXPECT_GT(counts.blocked, counts.moves / 10);
+  EXPECT_LT(counts.blocked, counts.moves * 9 / 10);
+  EXPECT_GT(counts.on_boundary, counts.moves / 20);
+}
+
+TEST(FastObstacleTest, ARobotInsideAWallNeverMovesAsWithTheReference) {
+  // set_position forbids it, but a robot inside a wall gets the reference's
+  // answer too: its segment always touches that wall.
+  Rng rng = MakeRng(17, 0);
+  Environment env = OfficeEnv();
+  ObstacleCounts counts;
+  for (int i = 0; i < 2000; ++i) {
+    const Cell c{static_cast<int>(UniformIndex(rng, 24)), static_cast<int>(UniformIndex(rng, 21))};
+    if (!env.map().IsWall(c)) continue;
+    const Position from{c.x + UniformUnit(rng), c.y + UniformUnit(rng)};
+    ExpectStepMatchesReference(env, from, static_cast<Action>(UniformIndex(rng, kNumActions)),
+                               UniformIn(rng, -0.2, 0.2), UniformIn(rng, -0.2, 0.2), counts);
+    ASSERT_FALSE(HasFatalFailure());
+  }
+  EXPECT_GT(counts.moves, 100);
+  EXPECT_EQ(counts.blocked, counts.moves);
+}
+
+TEST(FastObstacleTest, LongMovesTakeTheReferencePath) {
+  // Only StepWithNoise can ask for a move of 1.5 or more; such a move may
+  // reach past the 5 x 5 cells the fast test knows, so it takes the
+  // reference test. From (4.5, 2.5) in the upper-left room (free cells
+  // x = 1..7, wall column x = 8 in row 2): 1 + 0.9 east stays in the room,
+  // 1 + 2.5 east ends on the wall's edge; 1 + 1.4 south stays free, 1 + 3.2
+  // north leaves the map.
+  Environment env = OfficeEnv();
+  ObstacleCounts counts;
+  ExpectStepMatchesReference(env, {4.5, 2.5}, kEast, 0.9, 0.0, counts);
+  EXPECT_EQ(counts.blocked, 0);
+  ExpectStepMatchesReference(env, {4.5, 2.5}, kEast, 2.5, 0.0, counts);
+  EXPECT_EQ(counts.blocked, 1);
+  ExpectStepMatchesReference(env, {4.5, 2.5}, kSouth, 0.0, 1.4, counts);
+  EXPECT_EQ(counts.blocked, 1);
+  ExpectStepMatchesReference(env, {4.5, 2.5}, kNorth, 0.0, -3.2, counts);
+  EXPECT_EQ(counts.blocked, 2);
 }
 
 }  // namespace
