@@ -158,59 +158,75 @@ StepResult Environment::Step(Action action, Rng& rng) {
   const uint64_t bits = rng();
   const double nx = -n + 2 * n * (static_cast<double>(bits >> 32) * 0x1.0p-32);
   const double ny = -n + 2 * n * (static_cast<double>(bits & 0xffffffffu) * 0x1.0p-32);
-  return StepWithNoise(action, nx, ny);
+  // Create checked step_size <= 1 and noise < 0.5, so the move is shorter
+  // than 1.5 per axis (plus rounding): within what MoveFast needs.
+  return MoveFast(action, nx, ny);
 }
 
 StepResult Environment::StepWithNoise(Action action, double noise_x, double noise_y) {
-  const Position from = position_;
-  const Position to{from.x + kDx[action] * dynamics_.step_size + noise_x,
-                    from.y + kDy[action] * dynamics_.step_size + noise_y};
-  StepResult result;
-  // Valid dynamics always move less than 1.5 on each axis (step_size <= 1,
-  // noise < 0.5); only a test's StepWithNoise can go further, and takes the
-  // reference test.
-  if (std::abs(to.x - from.x) < 1.5 && std::abs(to.y - from.y) < 1.5) [[likely]] {
-    const int cx = FloorToInt(from.x);
-    const int cy = FloorToInt(from.y);
-    const int ex = FloorToInt(to.x);
-    const int ey = FloorToInt(to.y);
-    const int from_state = map_.Index(Cell{cx, cy});
-    if (MoveIsBlocked(from, to, Cell{cx, cy}, Cell{ex, ey}, walls_near_[from_state])) {
-      result.state = from_state;
-    } else {
-      position_ = to;
-      result.state = map_.Index(Cell{ex, ey});
-    }
-  } else {
-    if (!MoveIsBlockedReference(from, to)) position_ = to;
-    result.state = StateOf(position_);
+  // Any noise is allowed here. MoveFast is right for moves shorter than 2
+  // per axis; valid dynamics never make one of 1.5 or more, so anything
+  // beyond that (or a NaN) takes the reference test, with room to spare for
+  // the rounding of the end point.
+  const double dx = kDx[action] * dynamics_.step_size + noise_x;
+  const double dy = kDy[action] * dynamics_.step_size + noise_y;
+  if (std::abs(dx) < 1.5 && std::abs(dy) < 1.5) [[likely]] {
+    return MoveFast(action, noise_x, noise_y);
   }
+  const Position to{position_.x + kDx[action] * dynamics_.step_size + noise_x,
+                    position_.y + kDy[action] * dynamics_.step_size + noise_y};
+  if (!MoveIsBlockedReference(position_, to)) position_ = to;
+  StepResult result;
+  result.state = StateOf(position_);
   result.terminal = goal_[result.state] != 0;
   result.reward = result.terminal ? 1.0 : 0.0;
   return result;
 }
 
-bool Environment::MoveIsBlocked(Position from, Position to, Cell from_cell, Cell to_cell,
-                                uint32_t walls_near) {
+inline StepResult Environment::MoveFast(Action action, double noise_x, double noise_y) {
+  const Position from = position_;
+  const Position to{from.x + kDx[action] * dynamics_.step_size + noise_x,
+                    from.y + kDy[action] * dynamics_.step_size + noise_y};
+  const Cell from_cell{FloorToInt(from.x), FloorToInt(from.y)};
+  const Cell to_cell{FloorToInt(to.x), FloorToInt(to.y)};
+  const int from_state = map_.Index(from_cell);
+  const uint32_t walls_near = walls_near_[from_state];
   // The same answer as MoveIsBlockedReference, bit for bit, with most of its
-  // work skipped. A move of less than 1.5 per axis has its bounding box
-  // within the 5 x 5 cells around `from_cell`, so `walls_near` holds every
-  // wall cell the reference could try: when it is 0 (a cell in the middle
-  // of a room) no move from here can be blocked.
-  if (walls_near == 0) return false;
+  // work skipped. A move of less than 2 per axis has its bounding box within
+  // the 5 x 5 cells around `from_cell`, so `walls_near` holds every wall cell
+  // the reference could try: when it is 0 (a cell in the middle of a room)
+  // no move from here can be blocked.
+  //
   // The commonest blocked move ends inside a wall cell. The reference always
   // tries that cell (it lies under the bounding box) and always finds it
   // touched, rounding included: with b in [X, X + 1), X + 1 - a.x >= b.x -
   // a.x and a.x - X >= a.x - b.x hold for the rounded differences too
   // (rounding is monotonic), so in SegmentTouchesCell every entering t is
   // <= 1 and every leaving t >= 1. No division needed.
-  const int ox = to_cell.x - from_cell.x + kReach;
-  const int oy = to_cell.y - from_cell.y + kReach;
-  if ((walls_near >> (kSide * oy + ox)) & 1) return true;
-  // Otherwise run the reference's own test on the wall cells under the
-  // bounding box, found with one mask instead of a loop over the box. Its
-  // cell range on each axis is ceil(lo) - 1 .. floor(hi), as in the
-  // reference: the neighbour below an integer lo touches the segment too.
+  //
+  // Otherwise the rare remaining case, a wall cell beside the segment,
+  // takes the reference's own test (WallBesideSegment).
+  const int to_bit =
+      kSide * (to_cell.y - from_cell.y + kReach) + (to_cell.x - from_cell.x + kReach);
+  StepResult result;
+  if (walls_near != 0 && (((walls_near >> to_bit) & 1) != 0 ||
+                          WallBesideSegment(from, to, from_cell, to_cell, walls_near))) {
+    result.state = from_state;
+  } else {
+    position_ = to;
+    result.state = map_.Index(to_cell);
+  }
+  result.terminal = goal_[result.state] != 0;
+  result.reward = result.terminal ? 1.0 : 0.0;
+  return result;
+}
+
+bool Environment::WallBesideSegment(Position from, Position to, Cell from_cell, Cell to_cell,
+                                    uint32_t walls_near) {
+  // The reference's test on the wall cells under the bounding box, found
+  // with one mask instead of a loop over the box. Its cell range on each
+  // axis is ceil(lo) - 1 .. floor(hi), as in the reference: the neighbour
+  // below an integer lo touches the segment too.
   const int x_lo = CeilToInt(std::min(from.x, to.x)) - 1 - from_cell.x + kReach;
   const int x_hi = std::max(from_cell.x, to_cell.x) - from_cell.x + kReach;
   const int y_lo = CeilToInt(std::min(from.y, to.y)) - 1 - from_cell.y + kReach;

@@ -80,19 +80,22 @@ class Environment {
   Environment(const GridMap& map, std::vector<uint8_t> goal, std::vector<int> start_cells,
               Dynamics dynamics);
   int StateOf(Position p) const;
-  // The obstacle test of Step, for a move of less than 1.5 on each axis
-  // from `from` (in `from_cell`, whose walls_near_ is `walls_near`) to `to`
-  // (in `to_cell`). Equals MoveIsBlockedReference(from, to).
-  static bool MoveIsBlocked(Position from, Position to, Cell from_cell, Cell to_cell,
-                            uint32_t walls_near);
+  // Step's move with the given noise, for a move shorter than 2 on each
+  // axis; the same outcome as the reference test, faster (see the .cc).
+  StepResult MoveFast(Action action, double noise_x, double noise_y);
+  // The rare part of MoveFast's obstacle test: whether a wall cell other
+  // than the end cell touches the segment from `from` (in `from_cell`, with
+  // walls_near_ `walls_near`) to `to` (in `to_cell`).
+  static bool WallBesideSegment(Position from, Position to, Cell from_cell, Cell to_cell,
+                                uint32_t walls_near);
 
   GridMap map_;
   std::vector<uint8_t> goal_;
   std::vector<int> start_cells_;
   // For each free cell, its 5 x 5 neighbourhood (the cell +-2 on each axis)
   // as a bit mask of wall cells, bit 5 * (dy + 2) + (dx + 2), cells outside
-  // the map counting as walls: every cell a move of less than 1.5 on each
-  // axis can touch (see StepWithNoise). All ones for wall cells: a robot
+  // the map counting as walls: every cell a move of less than 2 on each
+  // axis can touch (see MoveFast). All ones for wall cells: a robot
   // placed inside a wall (set_position forbids it) then never moves, as with
   // the reference, whose segment always touches that wall.
   std::vector<uint32_t> walls_near_;
