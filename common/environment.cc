@@ -38,17 +38,20 @@ constexpr SpanTable MakeSpans(int stride) {
 constexpr SpanTable kColumns = MakeSpans(1);
 constexpr SpanTable kRows = MakeSpans(kSide);
 
-// Exact floor and ceiling of a double well inside int's range, without
-// std::floor: on x86-64 before SSE4.1 there is no rounding instruction, so
-// these are a truncating conversion and a compare.
-inline int FloorToInt(double v) {
-  const int t = static_cast<int>(v);
-  return t - (v < t ? 1 : 0);
-}
-inline int CeilToInt(double v) {
-  const int t = static_cast<int>(v);
-  return t + (v > t ? 1 : 0);
-}
+// Exact floor of a double well inside int's range, without std::floor: on
+// x86-64 before SSE4.1 there is no rounding instruction, so this is a
+// truncating conversion and a compare. `exact` says whether v is an integer
+// (the same conversion answers it).
+struct Floor {
+  explicit Floor(double v) {
+    const int t = static_cast<int>(v);
+    const auto back = static_cast<double>(t);
+    value = t - (v < back ? 1 : 0);
+    exact = v == back;
+  }
+  int value;
+  bool exact;
+};
 
 }  // namespace
 
@@ -187,8 +190,9 @@ inline StepResult Environment::MoveFast(Action action, double noise_x, double no
   const Position from = position_;
   const Position to{from.x + kDx[action] * dynamics_.step_size + noise_x,
                     from.y + kDy[action] * dynamics_.step_size + noise_y};
-  const Cell from_cell{FloorToInt(from.x), FloorToInt(from.y)};
-  const Cell to_cell{FloorToInt(to.x), FloorToInt(to.y)};
+  const Floor from_x(from.x), from_y(from.y), to_x(to.x), to_y(to.y);
+  const Cell from_cell{from_x.value, from_y.value};
+  const Cell to_cell{to_x.value, to_y.value};
   const int from_state = map_.Index(from_cell);
   const uint32_t walls_near = walls_near_[from_state];
   // The same answer as MoveIsBlockedReference, bit for bit, with most of its
@@ -204,13 +208,31 @@ inline StepResult Environment::MoveFast(Action action, double noise_x, double no
   // (rounding is monotonic), so in SegmentTouchesCell every entering t is
   // <= 1 and every leaving t >= 1. No division needed.
   //
-  // Otherwise the rare remaining case, a wall cell beside the segment,
-  // takes the reference's own test (WallBesideSegment).
-  const int to_bit =
-      kSide * (to_cell.y - from_cell.y + kReach) + (to_cell.x - from_cell.x + kReach);
+  // Otherwise it takes the reference's own test on the wall cells under the
+  // bounding box, found with one mask instead of a loop over the box, and
+  // called only when there are any (a wall cell beside the segment is
+  // rare). The box's cell range on each axis is ceil(lo) - 1 .. floor(hi),
+  // as in the reference (the neighbour below an integer lo touches the
+  // segment too), and ceil(v) - 1 is floor(v) - (v is an integer).
   StepResult result;
-  if (walls_near != 0 && (((walls_near >> to_bit) & 1) != 0 ||
-                          WallBesideSegment(from, to, from_cell, to_cell, walls_near))) {
+  bool blocked = false;
+  if (walls_near != 0) {
+    const int to_bit =
+        kSide * (to_cell.y - from_cell.y + kReach) + (to_cell.x - from_cell.x + kReach);
+    if (((walls_near >> to_bit) & 1) != 0) {
+      blocked = true;
+    } else {
+      const int x_lo =
+          std::min(from_cell.x - from_x.exact, to_cell.x - to_x.exact) - from_cell.x + kReach;
+      const int x_hi = std::max(from_cell.x, to_cell.x) - from_cell.x + kReach;
+      const int y_lo =
+          std::min(from_cell.y - from_y.exact, to_cell.y - to_y.exact) - from_cell.y + kReach;
+      const int y_hi = std::max(from_cell.y, to_cell.y) - from_cell.y + kReach;
+      const uint32_t candidates = walls_near & (kColumns[x_lo][x_hi] * kRows[y_lo][y_hi]);
+      blocked = candidates != 0 && AnyWallTouched(from, to, from_cell, candidates);
+    }
+  }
+  if (blocked) {
     result.state = from_state;
   } else {
     position_ = to;
@@ -221,17 +243,7 @@ inline StepResult Environment::MoveFast(Action action, double noise_x, double no
   return result;
 }
 
-bool Environment::WallBesideSegment(Position from, Position to, Cell from_cell, Cell to_cell,
-                                    uint32_t walls_near) {
-  // The reference's test on the wall cells under the bounding box, found
-  // with one mask instead of a loop over the box. Its cell range on each
-  // axis is ceil(lo) - 1 .. floor(hi), as in the reference: the neighbour
-  // below an integer lo touches the segment too.
-  const int x_lo = CeilToInt(std::min(from.x, to.x)) - 1 - from_cell.x + kReach;
-  const int x_hi = std::max(from_cell.x, to_cell.x) - from_cell.x + kReach;
-  const int y_lo = CeilToInt(std::min(from.y, to.y)) - 1 - from_cell.y + kReach;
-  const int y_hi = std::max(from_cell.y, to_cell.y) - from_cell.y + kReach;
-  uint32_t candidates = walls_near & (kColumns[x_lo][x_hi] * kRows[y_lo][y_hi]);
+bool Environment::AnyWallTouched(Position from, Position to, Cell from_cell, uint32_t candidates) {
   while (candidates != 0) {
     const int bit = std::countr_zero(candidates);
     const Cell c{from_cell.x + bit % kSide - kReach, from_cell.y + bit / kSide - kReach};

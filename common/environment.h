@@ -83,11 +83,10 @@ class Environment {
   // Step's move with the given noise, for a move shorter than 2 on each
   // axis; the same outcome as the reference test, faster (see the .cc).
   StepResult MoveFast(Action action, double noise_x, double noise_y);
-  // The rare part of MoveFast's obstacle test: whether a wall cell other
-  // than the end cell touches the segment from `from` (in `from_cell`, with
-  // walls_near_ `walls_near`) to `to` (in `to_cell`).
-  static bool WallBesideSegment(Position from, Position to, Cell from_cell, Cell to_cell,
-                                uint32_t walls_near);
+  // The rare part of MoveFast's obstacle test: whether the segment from
+  // `from` (in `from_cell`) to `to` touches one of the `candidates`, wall
+  // cells as bits of `from_cell`'s walls_near_ mask.
+  static bool AnyWallTouched(Position from, Position to, Cell from_cell, uint32_t candidates);
 
   GridMap map_;
   std::vector<uint8_t> goal_;
