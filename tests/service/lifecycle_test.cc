@@ -199,9 +199,14 @@ TEST_F(LifecycleTest, LongJobFinishesAcrossRepeatedCrashesFromItsCheckpoints) {
   auto stub = server.NewStub();
   ImportOfficeLibrary(*stub);
   pb::JobSpec spec = OfficeSpec(12, 15, 23);
-  spec.mutable_total_trials()->set_value(200000);
+  spec.mutable_total_trials()->set_value(100000);
   for (int i = 1; i <= 4; ++i) spec.add_candidate_policies("policies/omega" + std::to_string(i));
   spec.set_policy_id("crashed");
+  // Slow by construction, so that every crash finds it running: with
+  // gamma 0 it learns nothing, and its trials wander for up to H = 1000
+  // steps once the reused policy's influence has decayed.
+  spec.mutable_gamma()->set_value(0);
+  spec.mutable_horizon()->set_value(1000);
   const pb::Job job = Submit(*stub, spec);
   int last_progress = 0;
   for (int cycle = 0; cycle < 4; ++cycle) {
@@ -219,7 +224,7 @@ TEST_F(LifecycleTest, LongJobFinishesAcrossRepeatedCrashesFromItsCheckpoints) {
   EXPECT_EQ(done.restarts(), 4);
   const WatchResult all = Watch(*stub, job.name());
   ExpectCompleteStream(all.events, pb::SUCCEEDED);
-  EXPECT_EQ(CountTrialEvents(all.events), 200000);
+  EXPECT_EQ(CountTrialEvents(all.events), 100000);
 
   // Exactly what an uninterrupted run learns.
   spec.set_policy_id("uninterrupted");
