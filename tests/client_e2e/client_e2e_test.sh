@@ -168,7 +168,10 @@ run "jobs list bad state" 1 jobs list --state done
 run "jobs get" 0 jobs get "$JOB"
 has "jobs get" "$OUT" "Trials:          K=100"
 
-run "long job" 0 submit-task --domain office --goal 5,5 --from-scratch --total-trials 1000000
+# Slow by construction (gamma 0: trials wander for up to H = 1000 steps), so
+# it is still running when the cancel comes a second later.
+run "long job" 0 submit-task --domain office --goal 5,5 --from-scratch --total-trials 1000000 \
+  --gamma 0 --horizon 1000
 LONG=$OUT
 "$PRCLIENT" watch "$LONG" >"$WORK/cancel.out" 2>&1 &
 WATCHER=$!
