@@ -78,7 +78,7 @@ int Get(Connection& connection, const PolicyFlags& flags) {
   if (!name.ok()) return ReportLocalError(name.status());
   pb::GetPolicyRequest request;
   request.set_name(*name);
-  request.set_view(flags.full ? pb::FULL : pb::BASIC);
+  request.set_view(flags.full ? pb::POLICY_VIEW_FULL : pb::POLICY_VIEW_BASIC);
   pb::Policy policy;
   auto context = connection.CallContext();
   if (grpc::Status s = connection.stub().GetPolicy(context.get(), request, &policy); !s.ok()) {
@@ -120,16 +120,30 @@ int Import(Connection& connection, const PolicyFlags& flags) {
   }
   absl::StatusOr<std::string> bytes = ReadFileOrStdin(flags.file);
   if (!bytes.ok()) return ReportLocalError(bytes.status());
-  absl::StatusOr<pb::QTable> table = DecodeQTableFile(*bytes);
+  absl::StatusOr<std::string> table = QTableFileToBinary(*bytes);
   if (!table.ok())
     return ReportLocalError(absl::StrCat(flags.file, ": ", table.status().message()));
-  *policy.mutable_q_table() = *std::move(table);
+  bytes->clear();
+  bytes->shrink_to_fit();
+  request.set_format(pb::EXPORT_FORMAT_BINARY);
 
+  // The metadata alone, then the table in chunks of 64 KiB, the size
+  // ExportPolicy sends: a table of any size passes the server's per-message
+  // limit (--max_message_bytes, 16 MiB by default) with a wide margin.
+  constexpr size_t kChunkBytes = size_t{64} << 10;
   pb::Policy imported;
   auto context = connection.CallContext();
-  if (grpc::Status s = connection.stub().ImportPolicy(context.get(), request, &imported); !s.ok()) {
-    return ReportRpcError(s);
+  std::unique_ptr<grpc::ClientWriter<pb::ImportPolicyRequest>> writer =
+      connection.stub().ImportPolicy(context.get(), &imported);
+  bool open = writer->Write(request);
+  const absl::string_view data = *table;
+  pb::ImportPolicyRequest chunk;
+  for (size_t offset = 0; open && offset < data.size(); offset += kChunkBytes) {
+    chunk.set_data(std::string(data.substr(offset, kChunkBytes)));
+    open = writer->Write(chunk);  // False: the server answered early; Finish says why.
   }
+  writer->WritesDone();
+  if (grpc::Status s = writer->Finish(); !s.ok()) return ReportRpcError(s);
   PrintOne(connection.options(), imported, [&](std::ostream& out) {
     out << imported.name() << " imported (measured gain " << FormatGain(imported.measured_gain())
         << ")\n";
@@ -148,7 +162,7 @@ int Export(Connection& connection, const PolicyFlags& flags) {
   }
   pb::ExportPolicyRequest request;
   request.set_name(*name);
-  request.set_format(json ? pb::JSON : pb::BINARY);
+  request.set_format(json ? pb::EXPORT_FORMAT_JSON : pb::EXPORT_FORMAT_BINARY);
   auto context = connection.CallContext();
   auto reader = connection.stub().ExportPolicy(context.get(), request);
   pb::ExportPolicyResponse chunk;

@@ -7,6 +7,8 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
+#include "absl/strings/strip.h"
+#include "client/errors.h"
 #include "client/names.h"
 #include "client/output.h"
 
@@ -81,12 +83,23 @@ void AddResult(Details& details, const pb::JobResult& result) {
 
 }  // namespace
 
+std::string ErrorText(const pb::Status& error) {
+  const auto code = static_cast<grpc::StatusCode>(error.code());
+  return absl::StrCat(StatusCodeName(code), ": ", error.message());
+}
+
 std::string StateName(pb::JobState state) {
-  return state == pb::JOB_STATE_UNSPECIFIED ? "UNKNOWN" : pb::JobState_Name(state);
+  if (state == pb::JOB_STATE_UNSPECIFIED) return "UNKNOWN";
+  std::string name = pb::JobState_Name(state);
+  if (name.empty()) return absl::StrCat("STATE_", static_cast<int>(state));  // From a newer server.
+  return std::string(absl::StripPrefix(name, "JOB_STATE_"));
 }
 
 std::string PhaseName(pb::Phase phase) {
-  return phase == pb::PHASE_UNSPECIFIED ? "-" : pb::Phase_Name(phase);
+  if (phase == pb::PHASE_UNSPECIFIED) return "-";
+  std::string name = pb::Phase_Name(phase);
+  if (name.empty()) return absl::StrCat("PHASE_", static_cast<int>(phase));
+  return std::string(absl::StripPrefix(name, "PHASE_"));
 }
 
 void PrintJobsTable(std::ostream& out, const std::vector<pb::Job>& jobs) {
@@ -105,7 +118,7 @@ void PrintJobDetails(std::ostream& out, const pb::Job& job) {
   Details details;
   details.Add("Name", job.name());
   details.Add("State", StateName(job.state()));
-  if (!job.error().empty()) details.Add("Error", job.error());
+  if (job.has_error()) details.Add("Error", ErrorText(job.error()));
   for (const std::string& warning : job.warnings()) details.Add("Warning", warning);
   details.Add("Domain", spec.domain());
   details.Add("Goals", FormatTask(spec.task()));
@@ -134,7 +147,7 @@ void PrintJobOutcome(std::ostream& out, const pb::Job& job) {
   Details details;
   details.Add("Job", job.name());
   details.Add("State", StateName(job.state()));
-  if (!job.error().empty()) details.Add("Error", job.error());
+  if (job.has_error()) details.Add("Error", ErrorText(job.error()));
   if (job.has_result()) AddResult(details, job.result());
   details.Print(out);
 }

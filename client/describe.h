@@ -11,9 +11,12 @@
 
 namespace prclient {
 
-// "RUNNING", "REUSE": the enum names without any prefix.
+// "RUNNING", "REUSE": the enum names without their JOB_STATE_ / PHASE_
+// prefix, for people (JSON output keeps the full names).
 std::string StateName(policyreuse::v1::JobState state);
 std::string PhaseName(policyreuse::v1::Phase phase);
+// A failed job's error: "DATA_LOSS: the stored job does not parse".
+std::string ErrorText(const policyreuse::v1::Status& error);
 
 void PrintJobsTable(std::ostream& out, const std::vector<policyreuse::v1::Job>& jobs);
 void PrintJobDetails(std::ostream& out, const policyreuse::v1::Job& job);

@@ -39,11 +39,12 @@ int TrialsTotal(const pb::Job& job) {
 }  // namespace
 
 bool IsTerminal(pb::JobState state) {
-  return state == pb::SUCCEEDED || state == pb::FAILED || state == pb::CANCELLED;
+  return state == pb::JOB_STATE_SUCCEEDED || state == pb::JOB_STATE_FAILED ||
+         state == pb::JOB_STATE_CANCELLED;
 }
 
 int ExitCodeForJob(const pb::Job& job) {
-  return job.state() == pb::SUCCEEDED ? kExitOk : kExitJobUnsuccessful;
+  return job.state() == pb::JOB_STATE_SUCCEEDED ? kExitOk : kExitJobUnsuccessful;
 }
 
 int FollowJob(Connection& connection, const std::string& name, const FollowOptions& options) {

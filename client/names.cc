@@ -83,9 +83,9 @@ absl::StatusOr<std::map<std::string, std::string>> ParseLabels(
 
 absl::StatusOr<pb::JobState> ParseJobState(absl::string_view arg) {
   std::string upper = absl::AsciiStrToUpper(absl::StripAsciiWhitespace(arg));
-  if (absl::StartsWith(upper, "JOB_STATE_")) upper.erase(0, sizeof("JOB_STATE_") - 1);
+  if (!absl::StartsWith(upper, "JOB_STATE_")) upper.insert(0, "JOB_STATE_");
   pb::JobState state;
-  if (upper != "UNSPECIFIED" && pb::JobState_Parse(upper, &state)) return state;
+  if (upper != "JOB_STATE_UNSPECIFIED" && pb::JobState_Parse(upper, &state)) return state;
   return absl::InvalidArgumentError(absl::StrCat(
       "unknown job state '", arg, "'; expected queued, running, succeeded, failed or cancelled"));
 }

@@ -41,7 +41,8 @@ absl::StatusOr<policyreuse::v1::Task> ParseTask(const std::vector<std::string>& 
 absl::StatusOr<std::map<std::string, std::string>> ParseLabels(
     const std::vector<std::string>& args);
 
-// "queued" (any case, with or without a JOB_STATE_ prefix) -> QUEUED.
+// "queued" (any case, with or without the JOB_STATE_ prefix) ->
+// JOB_STATE_QUEUED.
 absl::StatusOr<policyreuse::v1::JobState> ParseJobState(absl::string_view arg);
 
 // The inverse for display: "x,y" and "x,y;x,y".

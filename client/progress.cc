@@ -34,8 +34,8 @@ void ProgressDisplay::OnEvent(const pb::JobEvent& event) {
       std::string line = absl::StrCat(event.job(), ": ", StateName(change.state()));
       if (!change.reason().empty()) absl::StrAppend(&line, " (", change.reason(), ")");
       // The job is over: leave the final progress line above the verdict.
-      if (change.state() == pb::SUCCEEDED || change.state() == pb::FAILED ||
-          change.state() == pb::CANCELLED) {
+      if (change.state() == pb::JOB_STATE_SUCCEEDED || change.state() == pb::JOB_STATE_FAILED ||
+          change.state() == pb::JOB_STATE_CANCELLED) {
         Finish();
       }
       Note(line);

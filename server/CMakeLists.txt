@@ -29,6 +29,7 @@ add_library(pr_server
   log.cc
   names.cc
   parse_error_interceptor.cc
+  policy_upload.cc
   quote.cc
   reflection_service.cc
   scheduler.cc

@@ -3,6 +3,7 @@
 #ifndef POLICY_REUSE_SERVER_EVENTS_H_
 #define POLICY_REUSE_SERVER_EVENTS_H_
 
+#include "absl/status/status.h"
 #include "absl/strings/string_view.h"
 #include "google/protobuf/timestamp.pb.h"
 #include "policyreuse/v1/policy_reuse.pb.h"
@@ -16,6 +17,16 @@ google::protobuf::Timestamp Now();
 
 // A state-change event, stamped now; the caller numbers it.
 policyreuse::v1::JobEvent StateEvent(policyreuse::v1::JobState state, absl::string_view reason);
+
+// A failed job's Job.error: the code and message of `status` (not OK).
+policyreuse::v1::Status ErrorProto(const absl::Status& status);
+
+// Job.error was a string in field 6 before it became a Status in field 13.
+// A row stored then parses with that text as an unknown field; this moves it
+// into error.message, with code DATA_LOSS when it says so ("DATA_LOSS: ...")
+// and UNKNOWN otherwise, so that old failed jobs still say why. Does nothing
+// to a job without the old field.
+void UpgradeLegacyJobError(policyreuse::v1::Job* job);
 
 }  // namespace policy_reuse::server
 

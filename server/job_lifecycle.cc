@@ -13,26 +13,46 @@ namespace pb = ::policyreuse::v1;
 
 // The lifecycle, as data. Order follows JobTransition.
 const TransitionRule kRules[] = {
-    {JobTransition::kSubmit, "submit", {}, {pb::QUEUED}, JobActor::kApi},
-    {JobTransition::kClaim, "claim", {pb::QUEUED}, {pb::RUNNING}, JobActor::kOwner},
-    {JobTransition::kProgress, "progress", {pb::RUNNING}, {pb::RUNNING}, JobActor::kOwner},
+    {JobTransition::kSubmit, "submit", {}, {pb::JOB_STATE_QUEUED}, JobActor::kApi},
+    {JobTransition::kClaim,
+     "claim",
+     {pb::JOB_STATE_QUEUED},
+     {pb::JOB_STATE_RUNNING},
+     JobActor::kOwner},
+    {JobTransition::kProgress,
+     "progress",
+     {pb::JOB_STATE_RUNNING},
+     {pb::JOB_STATE_RUNNING},
+     JobActor::kOwner},
     {JobTransition::kFinish,
      "finish",
-     {pb::RUNNING},
-     {pb::SUCCEEDED, pb::FAILED, pb::CANCELLED},
+     {pb::JOB_STATE_RUNNING},
+     {pb::JOB_STATE_SUCCEEDED, pb::JOB_STATE_FAILED, pb::JOB_STATE_CANCELLED},
      JobActor::kOwner},
-    {JobTransition::kInterrupt, "interrupt", {pb::RUNNING}, {pb::QUEUED}, JobActor::kRecovery},
-    {JobTransition::kCancelQueued, "cancel", {pb::QUEUED}, {pb::CANCELLED}, JobActor::kApi},
-    {JobTransition::kRequestCancel, "request cancel", {pb::RUNNING}, {pb::RUNNING}, JobActor::kApi},
+    {JobTransition::kInterrupt,
+     "interrupt",
+     {pb::JOB_STATE_RUNNING},
+     {pb::JOB_STATE_QUEUED},
+     JobActor::kRecovery},
+    {JobTransition::kCancelQueued,
+     "cancel",
+     {pb::JOB_STATE_QUEUED},
+     {pb::JOB_STATE_CANCELLED},
+     JobActor::kApi},
+    {JobTransition::kRequestCancel,
+     "request cancel",
+     {pb::JOB_STATE_RUNNING},
+     {pb::JOB_STATE_RUNNING},
+     JobActor::kApi},
     {JobTransition::kCancelInterrupted,
      "cancel interrupted",
-     {pb::RUNNING},
-     {pb::CANCELLED},
+     {pb::JOB_STATE_RUNNING},
+     {pb::JOB_STATE_CANCELLED},
      JobActor::kRecovery},
     {JobTransition::kDataLoss,
      "data loss",
-     {pb::QUEUED, pb::RUNNING},
-     {pb::FAILED},
+     {pb::JOB_STATE_QUEUED, pb::JOB_STATE_RUNNING},
+     {pb::JOB_STATE_FAILED},
      JobActor::kRecovery},
 };
 
@@ -67,7 +87,8 @@ std::string FromStatesSql(JobTransition transition) {
 }
 
 bool IsTerminal(pb::JobState state) {
-  return state == pb::SUCCEEDED || state == pb::FAILED || state == pb::CANCELLED;
+  return state == pb::JOB_STATE_SUCCEEDED || state == pb::JOB_STATE_FAILED ||
+         state == pb::JOB_STATE_CANCELLED;
 }
 
 }  // namespace policy_reuse::server

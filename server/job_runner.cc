@@ -133,11 +133,11 @@ class EventSink {
 pb::Phase ToProto(ReusePhase phase) {
   switch (phase) {
     case ReusePhase::kSelection:
-      return pb::SELECTION;
+      return pb::PHASE_SELECTION;
     case ReusePhase::kReuse:
-      return pb::REUSE;
+      return pb::PHASE_REUSE;
     case ReusePhase::kScratch:
-      return pb::SCRATCH;
+      return pb::PHASE_SCRATCH;
   }
   return pb::PHASE_UNSPECIFIED;
 }
@@ -298,7 +298,10 @@ absl::StatusOr<JobInputs> LoadInputs(Store& store, const pb::JobSpec& spec) {
   auto domain = store.GetDomain(*domain_id);
   if (!domain.ok()) return domain.status();
   auto map = GridMap::Parse(domain->map_text());
-  if (!map.ok()) return map.status();
+  if (!map.ok()) {
+    return absl::DataLossError(
+        absl::StrCat("the stored map of ", spec.domain(), " is damaged: ", map.status().message()));
+  }
   auto task = TaskFromProto("spec.task", spec.task(), *map);
   if (!task.ok()) return task.status();
   auto env = Environment::Create(*map, *task);
@@ -314,7 +317,10 @@ absl::StatusOr<JobInputs> LoadInputs(Store& store, const pb::JobSpec& spec) {
                           absl::StrCat("candidate ", name, ": ", bytes.status().message()));
     }
     auto q = DecodeQTableBinary(*bytes);
-    if (!q.ok()) return q.status();
+    if (!q.ok()) {
+      return absl::DataLossError(absl::StrCat("the stored Q table of candidate ", name,
+                                              " is damaged: ", q.status().message()));
+    }
     inputs.candidates.push_back(*std::move(q));
   }
   return inputs;
@@ -375,20 +381,21 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
   // Ends the job; falls back to CANCELLED when a cancel was requested
   // meanwhile and to FAILED when the policy's id is taken, and retries what
   // may pass (a busy or full disk). A job whose end cannot be stored stays
-  // RUNNING in the store, to be resumed at the next start.
-  const auto end = [&](pb::JobState state, std::string reason, const pb::Policy* policy,
+  // RUNNING in the store, to be resumed at the next start. `why` is the
+  // reason of the state change; for a failed job also Job.error.
+  const auto end = [&](pb::JobState state, absl::Status why, const pb::Policy* policy,
                        const std::string* q_binary) {
     for (int retries = 0;;) {
       job.set_state(state);
       *job.mutable_end_time() = Now();
-      if (state == pb::FAILED) job.set_error(reason);
-      if (state != pb::SUCCEEDED) job.clear_result();  // SUCCEEDED only, as the API says.
-      if (state == pb::SUCCEEDED) {
+      if (state == pb::JOB_STATE_FAILED) *job.mutable_error() = ErrorProto(why);
+      if (state != pb::JOB_STATE_SUCCEEDED) job.clear_result();  // SUCCEEDED only, as the API says.
+      if (state == pb::JOB_STATE_SUCCEEDED) {
         pb::JobEvent completed;
         *completed.mutable_completed() = job.result();
         sink.EmitFinal(std::move(completed));
       }
-      sink.EmitFinal(StateEvent(state, reason));
+      sink.EmitFinal(StateEvent(state, why.message()));
       const absl::Status s = sink.Finish(policy, q_binary);
       if (s.ok()) return;
       sink.DropFinal();
@@ -397,13 +404,13 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
         return;
       }
       if (absl::IsCancelled(s)) {
-        state = pb::CANCELLED;
-        reason = "cancelled by request";
+        state = pb::JOB_STATE_CANCELLED;
+        why = absl::CancelledError("cancelled by request");
         policy = nullptr;
         q_binary = nullptr;
       } else if (absl::IsAlreadyExists(s) && policy != nullptr) {
-        state = pb::FAILED;
-        reason = absl::StrCat("storing the learned policy: ", s.message());
+        state = pb::JOB_STATE_FAILED;
+        why = absl::AlreadyExistsError(absl::StrCat("storing the learned policy: ", s.message()));
         policy = nullptr;
         q_binary = nullptr;
       } else if (++retries <= 5) {
@@ -419,7 +426,7 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
   };
 
   if (!inputs.ok()) {
-    end(pb::FAILED, std::string(inputs.status().message()), nullptr, nullptr);
+    end(pb::JOB_STATE_FAILED, inputs.status(), nullptr, nullptr);
   } else {
     std::vector<const QTable*> candidates;
     for (const QTable& q : inputs->candidates) candidates.push_back(&q);
@@ -442,12 +449,12 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
       if (absl::IsAborted(s)) {
         LogWarning(absl::StrCat(job.name(), ": stale run stops: ", s.message()));
       } else {
-        end(pb::FAILED, std::string(s.message()), nullptr, nullptr);
+        end(pb::JOB_STATE_FAILED, s, nullptr, nullptr);
       }
     } else if (observer.cancelled()) {
       // Also a cancel that came after the last trial: a job whose cancel
       // was accepted never ends SUCCEEDED.
-      end(pb::CANCELLED, "cancelled by request", nullptr, nullptr);
+      end(pb::JOB_STATE_CANCELLED, absl::CancelledError("cancelled by request"), nullptr, nullptr);
     } else if (result->cancelled) {
       // Shutting down: store what we have and leave the job RUNNING, so the
       // next start resumes it (from the checkpoint taken on the way out).
@@ -463,12 +470,12 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
       r->set_test_gain(test.mean_gain);
       r->set_test_steps(test.mean_steps);
       if (spec.skip_library()) {
-        end(pb::SUCCEEDED, "", nullptr, nullptr);
+        end(pb::JOB_STATE_SUCCEEDED, absl::OkStatus(), nullptr, nullptr);
       } else {
         const std::string q_binary = EncodeQTableBinary(result->learned);
         const pb::Policy policy = LearnedPolicy(job, test, result->learned);
         r->set_learned_policy(policy.name());
-        end(pb::SUCCEEDED, "", &policy, &q_binary);
+        end(pb::JOB_STATE_SUCCEEDED, absl::OkStatus(), &policy, &q_binary);
       }
     }
   }

@@ -74,7 +74,11 @@ ABSL_FLAG(int64_t, max_job_memory_bytes, policy_reuse::server::kDefaultMaxJobMem
           "exceeds this.");
 ABSL_FLAG(std::string, tls_cert, "", "PEM certificate chain; with --tls_key, serve TLS.");
 ABSL_FLAG(std::string, tls_key, "", "PEM private key for --tls_cert.");
-ABSL_FLAG(int, max_message_bytes, 16 << 20, "Largest request or response message.");
+ABSL_FLAG(int, max_message_bytes, policy_reuse::server::kDefaultMaxMessageBytes,
+          "Largest request or response message (also each message of an ImportPolicy stream).");
+ABSL_FLAG(int64_t, max_import_bytes, policy_reuse::server::kDefaultMaxImportBytes,
+          "Most Q table bytes one ImportPolicy stream may send in all; the server buffers them "
+          "until the stream ends.");
 ABSL_FLAG(int, shutdown_grace_seconds, 5, "How long open calls get to finish on shutdown.");
 ABSL_FLAG(int, checkpoint_trials, policy_reuse::server::RunnerOptions{}.checkpoint_trials,
           "A running job stores a checkpoint at most this many trials after the last one.");
@@ -120,6 +124,8 @@ int main(int argc, char** argv) {
   if (absl::GetFlag(FLAGS_max_message_bytes) < 4096) {
     return Fail("--max_message_bytes must be at least 4096");
   }
+  if (absl::GetFlag(FLAGS_max_import_bytes) < 1)
+    return Fail("--max_import_bytes must be at least 1");
   StoreOptions store_options;
   store_options.max_readers = absl::GetFlag(FLAGS_sqlite_readers);
   if (store_options.max_readers < 1) return Fail("--sqlite_readers must be at least 1");
@@ -183,6 +189,7 @@ int main(int argc, char** argv) {
   ServiceOptions options;
   options.auth = &auth;
   options.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
+  options.max_import_bytes = absl::GetFlag(FLAGS_max_import_bytes);
   options.max_watchers_per_job = absl::GetFlag(FLAGS_max_watchers_per_job);
   options.max_watchers = absl::GetFlag(FLAGS_max_watchers);
   options.job_limits.max_goals = absl::GetFlag(FLAGS_max_goals);

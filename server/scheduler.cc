@@ -35,7 +35,7 @@ absl::Status Scheduler::Start() {
   for (const int64_t id : *interrupted) {
     LogInfo(absl::StrCat(JobName(id), " was interrupted; re-queued to resume"));
   }
-  auto queued = store_.JobIdsInState(pb::QUEUED);
+  auto queued = store_.JobIdsInState(pb::JOB_STATE_QUEUED);
   if (!queued.ok()) return queued.status();
   {
     absl::MutexLock lock(&mu_);
@@ -64,13 +64,13 @@ absl::StatusOr<pb::Job> Scheduler::Submit(const pb::JobSpec& spec, const std::st
     ++reserved_;
   }
   Store::NewJob new_job;
-  new_job.job.set_state(pb::QUEUED);
+  new_job.job.set_state(pb::JOB_STATE_QUEUED);
   *new_job.job.mutable_spec() = spec;
   new_job.job.mutable_progress()->set_trials_total(spec.total_trials().value());
   *new_job.job.mutable_create_time() = Now();
   for (const std::string& w : warnings) new_job.job.add_warnings(w);
   new_job.first_event = StateEvent(
-      pb::QUEUED,
+      pb::JOB_STATE_QUEUED,
       warnings.empty() ? "submitted" : absl::StrCat("submitted; ", absl::StrJoin(warnings, "; ")));
   new_job.first_event.set_sequence(1);
   new_job.request_id = request_id;

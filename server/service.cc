@@ -167,11 +167,16 @@ grpc::Status PolicyReuseService::DeleteDomain(grpc::ServerContext* context,
 // --- Policies ---
 
 grpc::Status PolicyReuseService::ImportPolicy(grpc::ServerContext* context,
-                                              const pb::ImportPolicyRequest* request,
+                                              grpc::ServerReader<pb::ImportPolicyRequest>* reader,
                                               pb::Policy* response) {
   if (auto s = Admit(context); !s.ok()) return s;
-  const pb::Policy& in = request->policy();
-  std::string policy_id = request->policy_id();
+  PolicyUpload upload(options_.max_import_bytes);
+  for (pb::ImportPolicyRequest message; reader->Read(&message);) {
+    if (auto s = upload.Add(message); !s.ok()) return ToGrpc(s);
+  }
+  if (auto s = upload.Finish(); !s.ok()) return ToGrpc(s);
+  const pb::Policy& in = upload.policy();
+  std::string policy_id = upload.policy_id();
   if (policy_id.empty()) {
     absl::BitGen gen;
     policy_id = absl::StrFormat("p-%012x", absl::Uniform<uint64_t>(gen) & 0xffffffffffffULL);
@@ -190,7 +195,7 @@ grpc::Status PolicyReuseService::ImportPolicy(grpc::ServerContext* context,
     return ToGrpc(absl::InvalidArgumentError("policy.display_name is longer than 256 bytes"));
   }
   if (auto s = ValidateLabels("policy.labels", in.labels()); !s.ok()) return ToGrpc(s);
-  auto q = QTableFromProto("policy.q_table", in.q_table(), map->num_cells());
+  auto q = upload.TakeTable(map->num_cells());
   if (!q.ok()) return ToGrpc(q.status());
 
   // The measured gain is a greedy test on the policy's own task, seeded so
@@ -223,16 +228,17 @@ grpc::Status PolicyReuseService::GetPolicy(grpc::ServerContext* context,
   auto id = ParsePolicyName("name", request->name());
   if (!id.ok()) return ToGrpc(id.status());
   if (!pb::PolicyView_IsValid(request->view())) {
-    return ToGrpc(absl::InvalidArgumentError(absl::StrCat(
-        "view is ", request->view(), "; expected POLICY_VIEW_UNSPECIFIED, BASIC or FULL")));
+    return ToGrpc(absl::InvalidArgumentError(
+        absl::StrCat("view is ", request->view(),
+                     "; expected POLICY_VIEW_UNSPECIFIED, POLICY_VIEW_BASIC or POLICY_VIEW_FULL")));
   }
   auto policy = store_.GetPolicy(*id);
   if (!policy.ok()) return ToGrpc(policy.status());
-  if (request->view() == pb::FULL) {
+  if (request->view() == pb::POLICY_VIEW_FULL) {
     if (static_cast<int64_t>(policy->num_states()) * kNumActions > options_.max_inline_values) {
-      return ToGrpc(absl::FailedPreconditionError(
-          absl::StrCat(policy->name(), " has ", policy->num_states(),
-                       " states, too many for the FULL view; use ExportPolicy, which streams")));
+      return ToGrpc(absl::FailedPreconditionError(absl::StrCat(
+          policy->name(), " has ", policy->num_states(),
+          " states, too many for the POLICY_VIEW_FULL view; use ExportPolicy, which streams")));
     }
     auto bytes = store_.GetPolicyTable(*id);
     if (!bytes.ok()) return ToGrpc(bytes.status());
@@ -243,7 +249,7 @@ grpc::Status PolicyReuseService::GetPolicy(grpc::ServerContext* context,
     // gRPC's "Sent message larger than max".
     if (policy->ByteSizeLong() > static_cast<size_t>(options_.max_message_bytes)) {
       return ToGrpc(absl::FailedPreconditionError(
-          absl::StrCat(policy->name(), " in the FULL view is ", policy->ByteSizeLong(),
+          absl::StrCat(policy->name(), " in the POLICY_VIEW_FULL view is ", policy->ByteSizeLong(),
                        " bytes, more than the server's --max_message_bytes (",
                        options_.max_message_bytes, "); use ExportPolicy, which streams")));
     }
@@ -305,8 +311,9 @@ grpc::Status PolicyReuseService::ExportPolicy(
   if (auto s = Admit(context); !s.ok()) return s;
   auto id = ParsePolicyName("name", request->name());
   if (!id.ok()) return ToGrpc(id.status());
-  if (request->format() != pb::EXPORT_FORMAT_UNSPECIFIED && request->format() != pb::BINARY &&
-      request->format() != pb::JSON) {
+  if (request->format() != pb::EXPORT_FORMAT_UNSPECIFIED &&
+      request->format() != pb::EXPORT_FORMAT_BINARY &&
+      request->format() != pb::EXPORT_FORMAT_JSON) {
     return ToGrpc(absl::InvalidArgumentError("format is not a known ExportFormat"));
   }
   auto policy = store_.GetPolicy(*id);
@@ -314,7 +321,7 @@ grpc::Status PolicyReuseService::ExportPolicy(
   auto bytes = store_.GetPolicyTable(*id);
   if (!bytes.ok()) return ToGrpc(bytes.status());
   std::string data = *std::move(bytes);
-  if (request->format() == pb::JSON) {
+  if (request->format() == pb::EXPORT_FORMAT_JSON) {
     auto q = DecodeQTableBinary(data);
     if (!q.ok()) return ToGrpc(absl::DataLossError(q.status().message()));
     data = EncodeQTableJson(*q);

@@ -9,6 +9,7 @@
 #include "policyreuse/v1/policy_reuse.grpc.pb.h"
 #include "server/auth.h"
 #include "server/job_stream.h"
+#include "server/policy_upload.h"
 #include "server/scheduler.h"
 #include "server/store.h"
 #include "server/validation.h"
@@ -20,6 +21,9 @@ namespace policy_reuse::server {
 // gRPC clients accept (4 MiB), less room for the message's framing.
 inline constexpr size_t kDefaultPageBudgetBytes = (size_t{4} << 20) - (size_t{64} << 10);
 
+// Default of --max_message_bytes, the largest message in or out.
+inline constexpr int kDefaultMaxMessageBytes = 16 << 20;
+
 struct ServiceOptions {
   // When set and enabled, every call must carry a valid bearer token. Not
   // owned; must outlive the service.
@@ -30,7 +34,10 @@ struct ServiceOptions {
   // The server's --max_message_bytes. ExportPolicy's chunks and list pages
   // stay below it (and pages below kDefaultPageBudgetBytes too, so that a
   // client with gRPC's default 4 MiB limit can read them).
-  int max_message_bytes = 16 << 20;
+  int max_message_bytes = kDefaultMaxMessageBytes;
+  // The server's --max_import_bytes: the most Q table bytes one ImportPolicy
+  // stream may send (each of its messages is also under max_message_bytes).
+  int64_t max_import_bytes = kDefaultMaxImportBytes;
   int max_watchers_per_job = kDefaultMaxWatchersPerJob;
   int max_watchers = kDefaultMaxWatchers;
   JobLimits job_limits;
@@ -59,7 +66,7 @@ class PolicyReuseService final : public pb::PolicyReuse::Service {
   grpc::Status DeleteDomain(grpc::ServerContext*, const pb::DeleteDomainRequest*,
                             google::protobuf::Empty*) override;
 
-  grpc::Status ImportPolicy(grpc::ServerContext*, const pb::ImportPolicyRequest*,
+  grpc::Status ImportPolicy(grpc::ServerContext*, grpc::ServerReader<pb::ImportPolicyRequest>*,
                             pb::Policy*) override;
   grpc::Status GetPolicy(grpc::ServerContext*, const pb::GetPolicyRequest*, pb::Policy*) override;
   grpc::Status ListPolicies(grpc::ServerContext*, const pb::ListPoliciesRequest*,

@@ -667,14 +667,16 @@ constexpr char kDataLossPrefix[] = "DATA_LOSS: ";
 pb::Job DamagedJob(int64_t id) {
   pb::Job job;
   job.set_name(JobName(id));
-  job.set_state(pb::FAILED);
-  job.set_error(absl::StrCat(kDataLossPrefix, "the stored job does not parse"));
+  job.set_state(pb::JOB_STATE_FAILED);
+  *job.mutable_error() = ErrorProto(absl::DataLossError("the stored job does not parse"));
   return job;
 }
 
 // Parses a job row's data; false when it is damaged.
 bool ParseJobData(int64_t id, const std::string& bytes, pb::Job* job) {
-  return job->ParseFromString(bytes) && job->name() == JobName(id);
+  if (!job->ParseFromString(bytes) || job->name() != JobName(id)) return false;
+  UpgradeLegacyJobError(job);
+  return true;
 }
 
 // A job row's data, or the FAILED stand-in.
@@ -987,16 +989,19 @@ namespace {
 // data loss: ends a job whose row does not parse FAILED, keeping the bytes
 // found in damaged_data for a person to look at.
 absl::Status MarkDamaged(Connection& db, int64_t id, const JobRow& row) {
-  if (auto s = Guard(JobTransition::kDataLoss, row, pb::FAILED, JobName(id)); !s.ok()) return s;
+  if (auto s = Guard(JobTransition::kDataLoss, row, pb::JOB_STATE_FAILED, JobName(id)); !s.ok())
+    return s;
   pb::Job job = DamagedJob(id);
-  auto event = EndEvent(db, job, id, pb::FAILED, job.error());
+  auto event = EndEvent(db, job, id, pb::JOB_STATE_FAILED,
+                        absl::StrCat(kDataLossPrefix, job.error().message()));
   if (!event.ok()) return event.status();
   auto keep = db.Prepare("UPDATE jobs SET damaged_data = data WHERE id = ?");
   if (!keep.ok()) return keep.status();
   if (auto s = keep->Bind(1, id).Run(); !s.ok()) return s;
   if (auto s = WriteJobRow(db, JobTransition::kDataLoss, id, job, nullptr); !s.ok()) return s;
   if (auto s = ReleaseJobResources(db, id); !s.ok()) return s;
-  LogError(absl::StrCat(job.name(), ": ", job.error(), "; marked FAILED"));
+  LogError(
+      absl::StrCat(job.name(), ": ", kDataLossPrefix, job.error().message(), "; marked FAILED"));
   return InsertEvents(db, id, {*event});
 }
 
@@ -1008,7 +1013,8 @@ absl::StatusOr<Store::ClaimedJob> Store::ClaimJob(int64_t id, const std::string&
   absl::Status s = Write([&](Connection& db) -> absl::Status {
     auto row = ReadJobRow(db, id);
     if (!row.ok()) return row.status();
-    if (auto g = Guard(JobTransition::kClaim, *row, pb::RUNNING, JobName(id)); !g.ok()) return g;
+    if (auto g = Guard(JobTransition::kClaim, *row, pb::JOB_STATE_RUNNING, JobName(id)); !g.ok())
+      return g;
     pb::Job job;
     if (!ParseJobData(id, row->data, &job)) {
       damaged = true;
@@ -1022,11 +1028,11 @@ absl::StatusOr<Store::ClaimedJob> Store::ClaimJob(int64_t id, const std::string&
       return r;
     }
     const bool first_run = !job.has_start_time();
-    job.set_state(pb::RUNNING);
+    job.set_state(pb::JOB_STATE_RUNNING);
     std::vector<pb::JobEvent> events;
     if (first_run) {
       *job.mutable_start_time() = Now();
-      pb::JobEvent running = StateEvent(pb::RUNNING, "");
+      pb::JobEvent running = StateEvent(pb::JOB_STATE_RUNNING, "");
       running.set_job(job.name());
       running.set_sequence(job.last_sequence() + 1);
       job.set_last_sequence(running.sequence());
@@ -1086,7 +1092,7 @@ absl::Status Store::FinishJob(const pb::Job& job, const JobLease& lease,
     if (!row.ok()) return row.status();
     if (auto l = CheckLease(*row, lease, job.name()); !l.ok()) return l;
     if (auto g = Guard(JobTransition::kFinish, *row, job.state(), job.name()); !g.ok()) return g;
-    if (job.state() != pb::CANCELLED && row->cancel_requested) {
+    if (job.state() != pb::JOB_STATE_CANCELLED && row->cancel_requested) {
       return absl::CancelledError(absl::StrCat(job.name(), " was cancelled before it could end"));
     }
     if (auto w = WriteJobRow(db, JobTransition::kFinish, *id, job, &lease); !w.ok()) return w;
@@ -1102,7 +1108,7 @@ absl::Status Store::FinishJob(const pb::Job& job, const JobLease& lease,
 absl::StatusOr<std::vector<int64_t>> Store::InterruptRunningJobs() {
   std::vector<int64_t> requeued;
   absl::Status s = Write([&](Connection& db) -> absl::Status {
-    auto running = IdsInState(db, pb::RUNNING);
+    auto running = IdsInState(db, pb::JOB_STATE_RUNNING);
     if (!running.ok()) return running.status();
     for (const int64_t id : *running) {
       auto row = ReadJobRow(db, id);
@@ -1114,12 +1120,13 @@ absl::StatusOr<std::vector<int64_t>> Store::InterruptRunningJobs() {
       }
       if (row->cancel_requested) {
         // Cancelled before the stop: end it rather than resume it.
-        if (auto g = Guard(JobTransition::kCancelInterrupted, *row, pb::CANCELLED, job.name());
+        if (auto g =
+                Guard(JobTransition::kCancelInterrupted, *row, pb::JOB_STATE_CANCELLED, job.name());
             !g.ok()) {
           return g;
         }
         job.clear_result();
-        auto event = EndEvent(db, job, id, pb::CANCELLED, "cancelled by request");
+        auto event = EndEvent(db, job, id, pb::JOB_STATE_CANCELLED, "cancelled by request");
         if (!event.ok()) return event.status();
         if (auto w = WriteJobRow(db, JobTransition::kCancelInterrupted, id, job, nullptr); !w.ok())
           return w;
@@ -1127,17 +1134,18 @@ absl::StatusOr<std::vector<int64_t>> Store::InterruptRunningJobs() {
         if (auto e = InsertEvents(db, id, {*event}); !e.ok()) return e;
         continue;
       }
-      if (auto g = Guard(JobTransition::kInterrupt, *row, pb::QUEUED, job.name()); !g.ok()) {
+      if (auto g = Guard(JobTransition::kInterrupt, *row, pb::JOB_STATE_QUEUED, job.name());
+          !g.ok()) {
         return g;
       }
-      job.set_state(pb::QUEUED);
+      job.set_state(pb::JOB_STATE_QUEUED);
       job.set_restarts(job.restarts() + 1);
       if (auto w = WriteJobRow(db, JobTransition::kInterrupt, id, job, nullptr); !w.ok()) return w;
       requeued.push_back(id);
     }
     // Queued rows that do not parse would fail their claim; end them now.
     // (The jobs just re-queued parsed, so none of them is among these.)
-    auto queued = IdsInState(db, pb::QUEUED);
+    auto queued = IdsInState(db, pb::JOB_STATE_QUEUED);
     if (!queued.ok()) return queued.status();
     for (const int64_t id : *queued) {
       auto row = ReadJobRow(db, id);
@@ -1158,14 +1166,16 @@ absl::StatusOr<pb::Job> Store::CancelQueuedJob(int64_t id) {
   absl::Status s = Write([&](Connection& db) -> absl::Status {
     auto row = ReadJobRow(db, id);
     if (!row.ok()) return row.status();
-    if (auto g = Guard(JobTransition::kCancelQueued, *row, pb::CANCELLED, JobName(id)); !g.ok()) {
+    if (auto g = Guard(JobTransition::kCancelQueued, *row, pb::JOB_STATE_CANCELLED, JobName(id));
+        !g.ok()) {
       return g;
     }
     if (!ParseJobData(id, row->data, &job)) {
       damaged = true;
       return MarkDamaged(db, id, *row);
     }
-    auto event = EndEvent(db, job, id, pb::CANCELLED, "cancelled by request while queued");
+    auto event =
+        EndEvent(db, job, id, pb::JOB_STATE_CANCELLED, "cancelled by request while queued");
     if (!event.ok()) return event.status();
     if (auto w = WriteJobRow(db, JobTransition::kCancelQueued, id, job, nullptr); !w.ok()) return w;
     if (auto r = ReleaseJobResources(db, id); !r.ok()) return r;
@@ -1180,7 +1190,8 @@ absl::Status Store::RequestCancel(int64_t id) {
   return Write([&](Connection& db) -> absl::Status {
     auto row = ReadJobRow(db, id);
     if (!row.ok()) return row.status();
-    if (auto g = Guard(JobTransition::kRequestCancel, *row, pb::RUNNING, JobName(id)); !g.ok()) {
+    if (auto g = Guard(JobTransition::kRequestCancel, *row, pb::JOB_STATE_RUNNING, JobName(id));
+        !g.ok()) {
       return g;
     }
     auto mark =

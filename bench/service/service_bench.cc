@@ -128,7 +128,7 @@ Config ConfigFromFlags() {
 double WallNow() { return absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch()); }
 
 bool IsTerminal(pb::JobState s) {
-  return s == pb::SUCCEEDED || s == pb::FAILED || s == pb::CANCELLED;
+  return s == pb::JOB_STATE_SUCCEEDED || s == pb::JOB_STATE_FAILED || s == pb::JOB_STATE_CANCELLED;
 }
 
 std::string Describe(const grpc::Status& s) {
@@ -217,7 +217,7 @@ absl::StatusOr<std::vector<pb::Job>> WaitAllTerminal(Stub& stub,
 
 // Whether any job is still queued or running.
 absl::StatusOr<bool> AnyActive(Stub& stub) {
-  for (const pb::JobState state : {pb::QUEUED, pb::RUNNING}) {
+  for (const pb::JobState state : {pb::JOB_STATE_QUEUED, pb::JOB_STATE_RUNNING}) {
     pb::ListJobsRequest request;
     request.set_page_size(1);
     request.set_state(state);
@@ -267,7 +267,10 @@ absl::StatusOr<std::vector<std::string>> ImportLibrary(Stub& stub, int trials_pe
     grpc::ClientContext context;
     SetDeadline(context, absl::Seconds(30));
     pb::Policy response;
-    grpc::Status s = stub.ImportPolicy(&context, request, &response);
+    auto writer = stub.ImportPolicy(&context, &response);
+    writer->Write(request);  // One message: the table is small and inline.
+    writer->WritesDone();
+    grpc::Status s = writer->Finish();
     if (!s.ok()) return absl::UnknownError(absl::StrCat("ImportPolicy: ", Describe(s)));
     names.push_back(response.name());
   }
@@ -463,8 +466,8 @@ WatchRun RunWatched(const BenchServer& server, Stub& control, const Config& conf
     if (!IsTerminal(job.state())) {
       CancelQuietly(control, job_name);
       if (run.error.empty()) run.error = "the job did not end in time; cancelled";
-    } else if (job.state() != pb::SUCCEEDED && run.error.empty()) {
-      run.error = absl::StrCat("job ", pb::JobState_Name(job.state()), ": ", job.error());
+    } else if (job.state() != pb::JOB_STATE_SUCCEEDED && run.error.empty()) {
+      run.error = absl::StrCat("job ", pb::JobState_Name(job.state()), ": ", job.error().message());
     }
   } else if (spec != nullptr && run.error.empty()) {
     run.error = "GetJob failed";
@@ -498,7 +501,7 @@ void AddWatchRow(Table& table, const WatchRun& run) {
     row.push_back(Count(total / (last_end - first_start)));
   }
   const Progress& p = run.progress;
-  if (!run.replay && p.ended > 0 && p.last->state() == pb::SUCCEEDED) {
+  if (!run.replay && p.ended > 0 && p.last->state() == pb::JOB_STATE_SUCCEEDED) {
     const double seconds = p.ended - p.submitted;
     row.push_back(Count(p.last->spec().total_trials().value() / seconds));
     row.push_back(Fixed(seconds, 2));
@@ -580,7 +583,7 @@ int ScenarioWatch(const Config& config) {
       RunWatched(server, *control, config, "from scratch, live", &scratch, "", config.watchers);
   add(many);
   if (absl::GetFlag(FLAGS_watch_replay) && many.progress.last.has_value() &&
-      many.progress.last->state() == pb::SUCCEEDED) {
+      many.progress.last->state() == pb::JOB_STATE_SUCCEEDED) {
     const std::string finished = many.progress.last->name();
     add(RunWatched(server, *control, config, "replay of a finished job (store)", nullptr, finished,
                    1));
@@ -843,7 +846,7 @@ int ScenarioJobs(const Config& config) {
     std::map<std::string, int> chosen;
     int succeeded = 0;
     for (const auto& job : *done) {
-      if (job.state() == pb::SUCCEEDED) ++succeeded;
+      if (job.state() == pb::JOB_STATE_SUCCEEDED) ++succeeded;
       gain.push_back(job.result().test_gain());
       ++chosen[job.result().chosen_policy().substr(job.result().chosen_policy().rfind('/') + 1)];
     }

@@ -7,8 +7,8 @@
 // generation), submits a task on the office domain (goal 12,15 by default),
 // prints a line every 100 trials and at phase changes, each candidate's
 // similarity W_i and the result. A dropped stream is resumed with
-// after_sequence. Exits 0 if the job SUCCEEDED, 2 if it FAILED or was
-// CANCELLED, 10 + the gRPC status code if a call fails (as prclient does).
+// after_sequence. Exits 0 if the job ends JOB_STATE_SUCCEEDED, 2 if it ends
+// JOB_STATE_FAILED or JOB_STATE_CANCELLED, 10 + the gRPC status code if a call fails (as prclient does).
 'use strict';
 
 const path = require('node:path');
@@ -120,8 +120,10 @@ async function main() {
   });
 
   job = await call('GetJob', { name: job.name });
-  console.log(`state:          ${job.state}${job.error ? ` (${job.error})` : ''}`);
-  if (job.state !== 'SUCCEEDED') return 2;
+  // job.error is a Status: a gRPC status code and a message.
+  const error = job.error ? ` (${grpc.status[job.error.code]}: ${job.error.message})` : '';
+  console.log(`state:          ${job.state}${error}`);
+  if (job.state !== 'JOB_STATE_SUCCEEDED') return 2;
   const r = job.result;
   console.log(`chosen policy:  ${r.chosen_policy || '(from scratch)'}`);
   for (const s of r.scores) console.log(`  W(${s.policy}) = ${s.similarity.toFixed(4)}`);

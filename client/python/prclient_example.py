@@ -10,7 +10,8 @@ nothing to build or install first.
 Submits a task on the office domain (goal 12,15 by default), prints a line
 every 100 trials and at phase changes, each candidate's similarity W_i, and
 the result. A dropped stream is resumed with after_sequence, as the API
-intends. Exits 0 if the job SUCCEEDED, 2 if it FAILED or was CANCELLED, and
+intends. Exits 0 if the job ends JOB_STATE_SUCCEEDED, 2 if it ends
+JOB_STATE_FAILED or JOB_STATE_CANCELLED, and
 10 + the gRPC status code if a call fails (as prclient does).
 """
 
@@ -130,16 +131,20 @@ def main():
                 return 10 + e.code().value[0]
 
             r = job.result
-            error = f" ({job.error})" if job.error else ""
+            error = ""
+            if job.HasField("error"):  # A gRPC status code number and a message.
+                names = {c.value[0]: c.name for c in grpc.StatusCode}
+                code = names.get(job.error.code, str(job.error.code))
+                error = f" ({code}: {job.error.message})"
             print(f"state:          {pb.JobState.Name(job.state)}{error}")
-            if job.state == pb.SUCCEEDED:
+            if job.state == pb.JOB_STATE_SUCCEEDED:
                 print(f"chosen policy:  {r.chosen_policy or '(from scratch)'}")
                 for s in r.scores:
                     print(f"  W({s.policy}) = {s.similarity:.4f}")
                 print(f"learned policy: {r.learned_policy or '(not stored)'}")
                 print(f"average gain:   {r.average_gain:.4f}")
                 print(f"test gain:      {r.test_gain:.4f} ({r.test_steps:.1f} steps)")
-            return 0 if job.state == pb.SUCCEEDED else 2
+            return 0 if job.state == pb.JOB_STATE_SUCCEEDED else 2
 
 
 if __name__ == "__main__":

@@ -137,7 +137,7 @@ run "submit idempotent" 0 submit-task --domain office --goal 3,3 --from-scratch 
 if [[ $OUT == "$JOB" ]]; then pass; else fail "request id: $OUT != $JOB"; fi
 run "submit json" 0 -o json submit-task --domain office --goal 3,3 --from-scratch \
   --total-trials 100 --skip-library
-has "submit json" "$OUT" '"state": "QUEUED"'
+has "submit json" "$OUT" '"state": "JOB_STATE_QUEUED"'
 
 # --- watch -------------------------------------------------------------------
 run "watch plain" 0 watch "$JOB"
@@ -153,7 +153,7 @@ if [[ $(wc -l <<<"$OUT") -eq 2 ]] && grep -q "\"sequence\":\"$((LAST - 1))\"" <<
 else
   fail "watch --after: $OUT"
 fi
-has "watch after ends with state" "$(tail -1 <<<"$OUT")" '"stateChange":{"state":"SUCCEEDED"'
+has "watch after ends with state" "$(tail -1 <<<"$OUT")" '"stateChange":{"state":"JOB_STATE_SUCCEEDED"'
 run "watch missing" 15 watch jobs/999999
 has "not found" "$ERR" "prclient: NOT_FOUND: "
 
@@ -269,7 +269,7 @@ if sed -n 's/^{"job":"[^"]*","sequence":"\([0-9]*\)".*/\1/p' "$WORK/restart.out"
 else
   fail "watch across restart: events missing or repeated"
 fi
-has "restart ends" "$(tail -1 "$WORK/restart.out")" '"stateChange":{"state":"CANCELLED"'
+has "restart ends" "$(tail -1 "$WORK/restart.out")" '"stateChange":{"state":"JOB_STATE_CANCELLED"'
 
 stop_server
 echo "client_e2e: $PASSED passed, $FAILED failed"

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <string>
 
+#include "client/describe.h"
 #include "client/names.h"
 #include "client/output.h"
 #include "client/progress.h"
@@ -73,11 +74,20 @@ TEST(NamesTest, ParsesLabels) {
 }
 
 TEST(NamesTest, ParsesJobStates) {
-  EXPECT_EQ(*ParseJobState("queued"), pb::QUEUED);
-  EXPECT_EQ(*ParseJobState("Running"), pb::RUNNING);
-  EXPECT_EQ(*ParseJobState("CANCELLED"), pb::CANCELLED);
-  EXPECT_EQ(*ParseJobState("JOB_STATE_FAILED"), pb::FAILED);
+  EXPECT_EQ(*ParseJobState("queued"), pb::JOB_STATE_QUEUED);
+  EXPECT_EQ(*ParseJobState("Running"), pb::JOB_STATE_RUNNING);
+  EXPECT_EQ(*ParseJobState("CANCELLED"), pb::JOB_STATE_CANCELLED);
+  EXPECT_EQ(*ParseJobState("JOB_STATE_FAILED"), pb::JOB_STATE_FAILED);
   EXPECT_FALSE(ParseJobState("unspecified").ok());
+  EXPECT_FALSE(ParseJobState("job_state_unspecified").ok());
+  // For people: without the prefix; a value from a newer server still shows.
+  EXPECT_EQ(StateName(pb::JOB_STATE_SUCCEEDED), "SUCCEEDED");
+  EXPECT_EQ(StateName(static_cast<pb::JobState>(42)), "STATE_42");
+  EXPECT_EQ(PhaseName(pb::PHASE_REUSE), "REUSE");
+  pb::Status error;
+  error.set_code(15);
+  error.set_message("the stored job does not parse");
+  EXPECT_EQ(ErrorText(error), "DATA_LOSS: the stored job does not parse");
   EXPECT_FALSE(ParseJobState("done").ok());
 }
 
@@ -214,7 +224,7 @@ TEST(ProgressTest, PlainLinesEveryNTrialsAndOnPhaseChanges) {
   std::ostringstream out;
   ProgressDisplay display(out, {.live = false, .trials_total = 300, .plain_every = 100});
   for (int i = 1; i <= 300; ++i) {
-    display.OnEvent(Trial(i, i <= 150 ? pb::SELECTION : pb::REUSE, "policies/a"));
+    display.OnEvent(Trial(i, i <= 150 ? pb::PHASE_SELECTION : pb::PHASE_REUSE, "policies/a"));
   }
   display.Finish();
   EXPECT_EQ(out.str(),
@@ -230,7 +240,7 @@ TEST(ProgressTest, PlainShowsScoresSelectionAndStates) {
   ProgressDisplay display(out, {.live = false, .trials_total = 10});
   pb::JobEvent event;
   event.set_job("jobs/1");
-  event.mutable_state_change()->set_state(pb::RUNNING);
+  event.mutable_state_change()->set_state(pb::JOB_STATE_RUNNING);
   display.OnEvent(event);
   event.mutable_candidate_scored()->set_policy("policies/a");
   event.mutable_candidate_scored()->set_similarity(0.125);
@@ -239,7 +249,7 @@ TEST(ProgressTest, PlainShowsScoresSelectionAndStates) {
   event.mutable_selected()->set_policy("policies/a");
   event.mutable_selected()->set_similarity(0.125);
   display.OnEvent(event);
-  event.mutable_state_change()->set_state(pb::FAILED);
+  event.mutable_state_change()->set_state(pb::JOB_STATE_FAILED);
   event.mutable_state_change()->set_reason("boom");
   display.OnEvent(event);
   EXPECT_EQ(out.str(),
@@ -253,11 +263,11 @@ TEST(ProgressTest, LiveRedrawsOneLineWithABar) {
   std::ostringstream out;
   ProgressDisplay display(
       out, {.live = true, .trials_total = 4, .redraw_interval = std::chrono::milliseconds(0)});
-  display.OnEvent(Trial(1, pb::SCRATCH, ""));
-  display.OnEvent(Trial(2, pb::SCRATCH, ""));
+  display.OnEvent(Trial(1, pb::PHASE_SCRATCH, ""));
+  display.OnEvent(Trial(2, pb::PHASE_SCRATCH, ""));
   pb::JobEvent note;
   note.set_job("jobs/1");
-  note.mutable_state_change()->set_state(pb::SUCCEEDED);
+  note.mutable_state_change()->set_state(pb::JOB_STATE_SUCCEEDED);
   display.OnEvent(note);
   const std::string text = out.str();
   EXPECT_NE(text.find("\r[######..................]  25%  1/4  SCRATCH  gain 0.5000  avg 0.2500"),
@@ -272,7 +282,7 @@ TEST(ProgressTest, LiveThrottlesRedraws) {
   std::ostringstream out;
   ProgressDisplay display(
       out, {.live = true, .trials_total = 1000, .redraw_interval = std::chrono::hours(1)});
-  for (int i = 1; i <= 1000; ++i) display.OnEvent(Trial(i, pb::SCRATCH, ""));
+  for (int i = 1; i <= 1000; ++i) display.OnEvent(Trial(i, pb::PHASE_SCRATCH, ""));
   const std::string text = out.str();
   // The first trial (a phase change) and the last one only.
   size_t redraws = 0;

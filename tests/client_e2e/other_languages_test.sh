@@ -42,7 +42,7 @@ passed=0
 failed=0
 check() { if eval "$1"; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: $2"; fi; }
 check '[[ $code -eq 0 ]]' "the $LANGUAGE example exited $code"
-check 'grep -q SUCCEEDED "$WORK/out"' "the job did not end SUCCEEDED"
+check 'grep -q JOB_STATE_SUCCEEDED "$WORK/out"' "the job did not end JOB_STATE_SUCCEEDED"
 check '[[ $(grep -c "trial" "$WORK/out") -ge 10 ]]' "fewer than 10 trial lines streamed"
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

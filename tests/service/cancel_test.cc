@@ -41,11 +41,11 @@ TEST_F(CancelTest, RunningAndQueuedJobsEndCancelled) {
   grpc::Status status;
   const pb::Job q = Cancel(queued.name(), &status);
   ASSERT_TRUE(status.ok()) << status.error_message();
-  EXPECT_EQ(q.state(), pb::CANCELLED);
+  EXPECT_EQ(q.state(), pb::JOB_STATE_CANCELLED);
 
   const pb::Job r = Cancel(running.name(), &status);
   ASSERT_TRUE(status.ok()) << status.error_message();
-  EXPECT_EQ(r.state(), pb::CANCELLED);
+  EXPECT_EQ(r.state(), pb::JOB_STATE_CANCELLED);
   EXPECT_LT(r.progress().trials_done(), 1000000);
   EXPECT_FALSE(r.has_result() && !r.result().learned_policy().empty());
   EXPECT_EQ(PolicyCount(), 0);
@@ -53,10 +53,10 @@ TEST_F(CancelTest, RunningAndQueuedJobsEndCancelled) {
   const WatchResult all = Watch(*stub_, running.name());
   ASSERT_TRUE(all.status.ok());
   ExpectGapless(all.events);
-  EXPECT_EQ(all.events.back().state_change().state(), pb::CANCELLED);
+  EXPECT_EQ(all.events.back().state_change().state(), pb::JOB_STATE_CANCELLED);
   const WatchResult queued_events = Watch(*stub_, queued.name());
   ASSERT_EQ(queued_events.events.size(), 2u);
-  EXPECT_EQ(queued_events.events[1].state_change().state(), pb::CANCELLED);
+  EXPECT_EQ(queued_events.events[1].state_change().state(), pb::JOB_STATE_CANCELLED);
 
   // Ended jobs cannot be cancelled again.
   Cancel(running.name(), &status);

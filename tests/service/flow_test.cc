@@ -17,7 +17,7 @@ TEST_F(FlowTest, SubmitWatchFetchAndReuse) {
   pb::JobSpec spec = OfficeSpec(12, 15);  // Omega.
   spec.set_policy_id("omega-learned");
   const pb::Job job = Submit(*stub_, spec);
-  EXPECT_EQ(job.state(), pb::QUEUED);
+  EXPECT_EQ(job.state(), pb::JOB_STATE_QUEUED);
   EXPECT_EQ(job.spec().candidate_policies_size(), 4);  // Defaults to the whole library.
   EXPECT_EQ(job.spec().total_trials().value(), 2000);
   EXPECT_EQ(job.spec().selection_trials().value(), 100);
@@ -27,9 +27,9 @@ TEST_F(FlowTest, SubmitWatchFetchAndReuse) {
   ExpectGapless(watched.events);
   EXPECT_EQ(CountTrialEvents(watched.events), 2000);
   ASSERT_TRUE(watched.events.front().has_state_change());
-  EXPECT_EQ(watched.events.front().state_change().state(), pb::QUEUED);
+  EXPECT_EQ(watched.events.front().state_change().state(), pb::JOB_STATE_QUEUED);
   ASSERT_TRUE(watched.events.back().has_state_change());
-  EXPECT_EQ(watched.events.back().state_change().state(), pb::SUCCEEDED);
+  EXPECT_EQ(watched.events.back().state_change().state(), pb::JOB_STATE_SUCCEEDED);
 
   // Selection scores every candidate on 25 trials, in order, then reuse.
   std::vector<std::string> scored;
@@ -44,8 +44,8 @@ TEST_F(FlowTest, SubmitWatchFetchAndReuse) {
       EXPECT_EQ(e.trial().trial(), last_trial + 1);
       last_trial = e.trial().trial();
       last_average = e.trial().average_gain();
-      if (e.trial().phase() == pb::SELECTION) ++selection_trials;
-      if (e.trial().phase() == pb::REUSE) {
+      if (e.trial().phase() == pb::PHASE_SELECTION) ++selection_trials;
+      if (e.trial().phase() == pb::PHASE_REUSE) {
         EXPECT_EQ(e.trial().candidate_policy(), selected);
       }
     }
@@ -62,7 +62,7 @@ TEST_F(FlowTest, SubmitWatchFetchAndReuse) {
   get.set_name(job.name());
   pb::Job done;
   ASSERT_TRUE(stub_->GetJob(&get_context, get, &done).ok());
-  EXPECT_EQ(done.state(), pb::SUCCEEDED);
+  EXPECT_EQ(done.state(), pb::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(done.result().chosen_policy(), selected);
   EXPECT_EQ(done.result().scores_size(), 4);
   EXPECT_EQ(done.result().learned_policy(), "policies/omega-learned");
@@ -75,7 +75,7 @@ TEST_F(FlowTest, SubmitWatchFetchAndReuse) {
   grpc::ClientContext policy_context;
   pb::GetPolicyRequest get_policy;
   get_policy.set_name("policies/omega-learned");
-  get_policy.set_view(pb::FULL);
+  get_policy.set_view(pb::POLICY_VIEW_FULL);
   pb::Policy learned;
   ASSERT_TRUE(stub_->GetPolicy(&policy_context, get_policy, &learned).ok());
   EXPECT_EQ(learned.provenance().job(), job.name());
@@ -105,7 +105,7 @@ TEST_F(FlowTest, SubmitWatchFetchAndReuse) {
   const pb::Job job2 = Submit(*stub_, second);
   const WatchResult watched2 = Watch(*stub_, job2.name());
   ASSERT_TRUE(watched2.status.ok());
-  const pb::Job done2 = WaitForState(*stub_, job2.name(), pb::SUCCEEDED);
+  const pb::Job done2 = WaitForState(*stub_, job2.name(), pb::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(done2.result().chosen_policy(), "policies/omega-learned");
   EXPECT_EQ(done2.result().learned_policy(), "policies/job-" + job2.name().substr(5));
   // Reusing a policy of the neighbouring cell pays off from the first trials.
@@ -139,7 +139,7 @@ TEST_F(FlowTest, SameSeedGivesTheSameCurve) {
   EXPECT_EQ(ga, gains(b));
   EXPECT_NE(ga, gains(c));
   // skip_library: nothing new in the library.
-  const pb::Job done = WaitForState(*stub_, a.name(), pb::SUCCEEDED);
+  const pb::Job done = WaitForState(*stub_, a.name(), pb::JOB_STATE_SUCCEEDED);
   EXPECT_TRUE(done.result().learned_policy().empty());
 }
 
@@ -150,7 +150,7 @@ TEST_F(FlowTest, EmptyLibraryLearnsFromScratch) {
   ASSERT_TRUE(watched.status.ok());
   for (const auto& e : watched.events) {
     if (e.has_trial()) {
-      EXPECT_EQ(e.trial().phase(), pb::SCRATCH);
+      EXPECT_EQ(e.trial().phase(), pb::PHASE_SCRATCH);
       EXPECT_TRUE(e.trial().candidate_policy().empty());
     }
     EXPECT_FALSE(e.has_selected());

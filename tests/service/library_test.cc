@@ -95,10 +95,10 @@ TEST_F(LibraryTest, PolicyIdIsReservedWhenTheJobIsAccepted) {
   const pb::Job defaulted = Submit(*stub_, unnamed);
   EXPECT_EQ(defaulted.spec().policy_id(), "job-" + defaulted.name().substr(5));
   CancelJob(blocker.name());
-  const pb::Job done = WaitForState(*stub_, first.name(), pb::SUCCEEDED);
+  const pb::Job done = WaitForState(*stub_, first.name(), pb::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(done.result().learned_policy(), "policies/mine");
   // A cancelled job frees its id.
-  WaitForState(*stub_, defaulted.name(), pb::SUCCEEDED);
+  WaitForState(*stub_, defaulted.name(), pb::JOB_STATE_SUCCEEDED);
 }
 
 TEST_F(LibraryTest, CancelledJobFreesItsPolicyId) {
@@ -129,7 +129,7 @@ TEST_F(LibraryTest, ChecksumIsRecomputableFromTheExportAndDiffersBetweenTables) 
   // A learned policy's too.
   pb::JobSpec spec = OfficeSpec(3, 3);
   spec.set_from_scratch(true);
-  const pb::Job job = WaitForState(*stub_, Submit(*stub_, spec).name(), pb::SUCCEEDED);
+  const pb::Job job = WaitForState(*stub_, Submit(*stub_, spec).name(), pb::JOB_STATE_SUCCEEDED);
   pb::Policy meta;
   const std::string data = Export(*stub_, job.result().learned_policy(), &meta);
   EXPECT_EQ(meta.checksum(), Crc32(data.substr(0, data.size() - 4)));
@@ -147,7 +147,7 @@ TEST_F(LibraryTest, CandidateOfAQueuedJobCannotBeDeleted) {
   EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_THAT(s.error_message(), HasSubstr(queued.name()));
   CancelJob(blocker.name());
-  WaitForState(*stub_, queued.name(), pb::SUCCEEDED);
+  WaitForState(*stub_, queued.name(), pb::JOB_STATE_SUCCEEDED);
   grpc::ClientContext after;
   EXPECT_TRUE(stub_->DeletePolicy(&after, request, &empty).ok());
 }
@@ -158,12 +158,12 @@ TEST_F(LibraryTest, RetryGetsTheSameJobEvenWhenTheQueueIsFullOrItEnded) {
   spec.set_policy_id("once");
   pb::Job first;
   ASSERT_TRUE(TrySubmit(*stub_, spec, &first, "req-1").ok());
-  WaitForState(*stub_, first.name(), pb::SUCCEEDED);
+  WaitForState(*stub_, first.name(), pb::JOB_STATE_SUCCEEDED);
   pb::Job retry;
   // Its own policy id now exists: the retry must still get the job.
   ASSERT_TRUE(TrySubmit(*stub_, spec, &retry, "req-1").ok());
   EXPECT_EQ(retry.name(), first.name());
-  EXPECT_EQ(retry.state(), pb::SUCCEEDED);
+  EXPECT_EQ(retry.state(), pb::JOB_STATE_SUCCEEDED);
   // Fill the queue; a retry still gets its job.
   std::vector<pb::Job> blockers;
   for (int i = 0; i < 3; ++i) blockers.push_back(Blocker());
@@ -196,7 +196,7 @@ TEST_F(LibraryTest, ResultSaysHowSelectionTrialsWereShared) {
   pb::JobSpec spec = OfficeSpec(12, 15);
   spec.mutable_selection_trials()->set_value(103);  // 25 each, 3 left over.
   spec.mutable_reuse_trials()->set_value(200);
-  const pb::Job job = WaitForState(*stub_, Submit(*stub_, spec).name(), pb::SUCCEEDED);
+  const pb::Job job = WaitForState(*stub_, Submit(*stub_, spec).name(), pb::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(job.result().trials_per_candidate(), 25);
   EXPECT_EQ(job.result().reuse_phase_trials(), 203);
   for (const auto& score : job.result().scores()) EXPECT_EQ(score.trials(), 25);

@@ -102,7 +102,7 @@ pb::Job WaitForTrials(pb::PolicyReuse::Stub& stub, const std::string& name, int 
 
 bool IsTerminalState(const pb::JobEvent& e) {
   const pb::JobState s = e.state_change().state();
-  return s == pb::SUCCEEDED || s == pb::FAILED || s == pb::CANCELLED;
+  return s == pb::JOB_STATE_SUCCEEDED || s == pb::JOB_STATE_FAILED || s == pb::JOB_STATE_CANCELLED;
 }
 
 // Gapless, with exactly one terminal event, the last.
@@ -130,7 +130,7 @@ TEST_F(LifecycleTest, SecondServerOnTheSameDatabaseRefusesToStart) {
   EXPECT_THAT(second.stderr_text, HasSubstr(std::to_string(server_.pid())));
   // The first one is untouched and still serves.
   const pb::Job job = Submit(*stub_, OfficeSpec(3, 3));
-  WaitForState(*stub_, job.name(), pb::SUCCEEDED);
+  WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
 }
 
 TEST_F(LifecycleTest, ResumedJobCancelledBeforeCatchingUpEndsWithItsTerminalEvent) {
@@ -156,11 +156,11 @@ TEST_F(LifecycleTest, ResumedJobCancelledBeforeCatchingUpEndsWithItsTerminalEven
   EXPECT_GE(resumed.progress().trials_done(), before.progress().trials_done());
   pb::Job cancelled;
   ASSERT_TRUE(Cancel(*stub, job.name(), &cancelled).ok());
-  const pb::Job ended = WaitForState(*stub, job.name(), pb::CANCELLED);
+  const pb::Job ended = WaitForState(*stub, job.name(), pb::JOB_STATE_CANCELLED);
   EXPECT_GE(ended.progress().trials_done(), resumed.progress().trials_done());
   const WatchResult all = Watch(*stub, job.name());
   ASSERT_TRUE(all.status.ok()) << all.status.error_message();
-  ExpectCompleteStream(all.events, pb::CANCELLED);
+  ExpectCompleteStream(all.events, pb::JOB_STATE_CANCELLED);
   EXPECT_EQ(ended.last_sequence(), all.events.back().sequence());
 }
 
@@ -178,7 +178,8 @@ TEST_F(LifecycleTest, AcceptedCancelNeverEndsSucceededEvenDuringTheFinalTest) {
   const grpc::Status s = Cancel(*stub_, job.name(), &response);
   const pb::Job ended = GetJob(*stub_, job.name());
   if (s.ok()) {
-    EXPECT_EQ(WaitForState(*stub_, job.name(), pb::CANCELLED).state(), pb::CANCELLED);
+    EXPECT_EQ(WaitForState(*stub_, job.name(), pb::JOB_STATE_CANCELLED).state(),
+              pb::JOB_STATE_CANCELLED);
     grpc::ClientContext context;
     pb::GetPolicyRequest get;
     get.set_name("policies/late");
@@ -187,7 +188,7 @@ TEST_F(LifecycleTest, AcceptedCancelNeverEndsSucceededEvenDuringTheFinalTest) {
   } else {
     // Too late: the job had ended, and the cancel says so.
     EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION) << s.error_message();
-    EXPECT_EQ(ended.state(), pb::SUCCEEDED);
+    EXPECT_EQ(ended.state(), pb::JOB_STATE_SUCCEEDED);
   }
   const WatchResult all = Watch(*stub_, job.name());
   ExpectCompleteStream(all.events, ended.state());
@@ -206,7 +207,7 @@ TEST_F(LifecycleTest, LongJobFinishesAcrossRepeatedCrashesFromItsCheckpoints) {
   int last_progress = 0;
   for (int cycle = 0; cycle < 4; ++cycle) {
     const pb::Job seen = WaitForTrials(*stub, job.name(), last_progress + 6000);
-    ASSERT_EQ(seen.state(), pb::RUNNING) << "the job ended before crash " << cycle;
+    ASSERT_EQ(seen.state(), pb::JOB_STATE_RUNNING) << "the job ended before crash " << cycle;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     server.Kill();
     server.Start();
@@ -215,16 +216,16 @@ TEST_F(LifecycleTest, LongJobFinishesAcrossRepeatedCrashesFromItsCheckpoints) {
     EXPECT_GE(resumed.progress().trials_done(), seen.progress().trials_done()) << cycle;
     last_progress = resumed.progress().trials_done();
   }
-  const pb::Job done = WaitForState(*stub, job.name(), pb::SUCCEEDED);
+  const pb::Job done = WaitForState(*stub, job.name(), pb::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(done.restarts(), 4);
   const WatchResult all = Watch(*stub, job.name());
-  ExpectCompleteStream(all.events, pb::SUCCEEDED);
+  ExpectCompleteStream(all.events, pb::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(CountTrialEvents(all.events), 200000);
 
   // Exactly what an uninterrupted run learns.
   spec.set_policy_id("uninterrupted");
   const pb::Job again = Submit(*stub, spec);
-  const pb::Job clean = WaitForState(*stub, again.name(), pb::SUCCEEDED);
+  const pb::Job clean = WaitForState(*stub, again.name(), pb::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(clean.result().average_gain(), done.result().average_gain());
   EXPECT_EQ(clean.result().test_gain(), done.result().test_gain());
   EXPECT_EQ(PolicyValues(*stub, "policies/crashed"), PolicyValues(*stub, "policies/uninterrupted"));
@@ -250,15 +251,23 @@ TEST_F(LifecycleTest, CorruptRowsDoNotStopTheServerOrAList) {
   const std::string running_id = running.name().substr(5), queued_id = queued.name().substr(5);
   ExecSql(db(),
           "UPDATE jobs SET data = x'ffff01' WHERE id IN (" + running_id + ", " + queued_id + ")");
+  // A row from before Job.error was a Status: field 6 held the text,
+  // "DATA_LOSS: old" (tag 0x32, 14 bytes).
+  ExecSql(db(), "UPDATE jobs SET data = data || x'320e444154415f4c4f53533a206f6c64' WHERE id = " +
+                    fine.name().substr(5));
   server_.Start();
   stub_ = server_.NewStub();
+  const pb::Job legacy = GetJob(*stub_, fine.name());
+  EXPECT_EQ(legacy.error().code(), grpc::StatusCode::DATA_LOSS);
+  EXPECT_EQ(legacy.error().message(), "old");
   for (const pb::Job& bad : {running, queued}) {
     const pb::Job job = GetJob(*stub_, bad.name());
-    EXPECT_EQ(job.state(), pb::FAILED) << bad.name();
-    EXPECT_THAT(job.error(), HasSubstr("DATA_LOSS")) << bad.name();
+    EXPECT_EQ(job.state(), pb::JOB_STATE_FAILED) << bad.name();
+    EXPECT_EQ(job.error().code(), grpc::StatusCode::DATA_LOSS) << bad.name();
+    EXPECT_THAT(job.error().message(), HasSubstr("does not parse")) << bad.name();
     const WatchResult events = Watch(*stub_, bad.name());
     ASSERT_TRUE(events.status.ok());
-    EXPECT_EQ(events.events.back().state_change().state(), pb::FAILED);
+    EXPECT_EQ(events.events.back().state_change().state(), pb::JOB_STATE_FAILED);
   }
   grpc::ClientContext context;
   pb::ListJobsRequest request;

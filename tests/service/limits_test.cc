@@ -166,8 +166,8 @@ TEST_F(TinyMessageTest, ExportChunksFollowTheMessageLimit) {
   spec.mutable_total_trials()->set_value(3);
   spec.set_policy_id("room-policy");
   const pb::Job job = Submit(*stub_, spec);
-  WaitForState(*stub_, job.name(), pb::SUCCEEDED);
-  for (const pb::ExportFormat format : {pb::BINARY, pb::JSON}) {
+  WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
+  for (const pb::ExportFormat format : {pb::EXPORT_FORMAT_BINARY, pb::EXPORT_FORMAT_JSON}) {
     pb::ExportPolicyRequest request;
     request.set_name("policies/room-policy");
     request.set_format(format);
@@ -190,7 +190,7 @@ TEST_F(TinyMessageTest, ExportChunksFollowTheMessageLimit) {
   // The FULL view cannot fit: a clear error pointing to ExportPolicy.
   pb::GetPolicyRequest get;
   get.set_name("policies/room-policy");
-  get.set_view(pb::FULL);
+  get.set_view(pb::POLICY_VIEW_FULL);
   grpc::ClientContext context;
   pb::Policy policy;
   const grpc::Status s = stub_->GetPolicy(&context, get, &policy);
@@ -315,7 +315,7 @@ class IdleWatchersTest : public ServiceTest {
 // waiting on the stream registry, 0.00 s).
 TEST_F(IdleWatchersTest, WatchersOfAQueuedJobCostNoCpu) {
   const pb::Job running = Submit(*stub_, SlowSpec());
-  WaitForState(*stub_, running.name(), pb::RUNNING);
+  WaitForState(*stub_, running.name(), pb::JOB_STATE_RUNNING);
   const pb::Job queued = Submit(*stub_, SlowSpec());
   constexpr int kWatchers = 100;
   std::vector<std::unique_ptr<OpenWatch>> watches;
@@ -340,7 +340,7 @@ TEST_F(IdleWatchersTest, WatchersOfAQueuedJobCostNoCpu) {
   pb::JobEvent last;
   while (watches[0]->reader->Read(&event)) last = event;
   EXPECT_TRUE(watches[0]->reader->Finish().ok());
-  EXPECT_EQ(last.state_change().state(), pb::CANCELLED);
+  EXPECT_EQ(last.state_change().state(), pb::JOB_STATE_CANCELLED);
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.0);
   for (size_t i = 1; i < watches.size(); ++i) Close(watches[i].get());
 }

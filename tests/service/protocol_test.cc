@@ -86,7 +86,7 @@ TEST_F(ProtocolTest, ListsPageThroughEveryItemOnce) {
     spec.set_from_scratch(true);
     spec.set_policy_id("pol-" + std::to_string(i));
     (*spec.mutable_policy_labels())["parity"] = i % 2 == 0 ? "even" : "odd";
-    WaitForState(*stub_, Submit(*stub_, spec).name(), pb::SUCCEEDED);
+    WaitForState(*stub_, Submit(*stub_, spec).name(), pb::JOB_STATE_SUCCEEDED);
   }
   std::vector<std::string> names;
   std::string token;
@@ -106,7 +106,7 @@ TEST_F(ProtocolTest, ListsPageThroughEveryItemOnce) {
 
   grpc::ClientContext context;
   pb::ListJobsRequest jobs_request;
-  jobs_request.set_state(pb::SUCCEEDED);
+  jobs_request.set_state(pb::JOB_STATE_SUCCEEDED);
   jobs_request.set_page_size(5);
   pb::ListJobsResponse jobs;
   ASSERT_TRUE(stub_->ListJobs(&context, jobs_request, &jobs).ok());

@@ -50,9 +50,9 @@ TEST_F(RestartTest, RunningAndQueuedJobsFinishAfterGracefulRestart) {
   ASSERT_EQ(before.events.size(), 400u);
   Restart();
 
-  const pb::Job resumed = WaitForState(*stub_, running.name(), pb::SUCCEEDED);
+  const pb::Job resumed = WaitForState(*stub_, running.name(), pb::JOB_STATE_SUCCEEDED);
   ASSERT_EQ(resumed.restarts(), 1) << "the job ended before the restart; the test tested nothing";
-  const pb::Job second = WaitForState(*stub_, queued.name(), pb::SUCCEEDED);
+  const pb::Job second = WaitForState(*stub_, queued.name(), pb::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(second.restarts(), 0);
 
   const WatchResult all = Watch(*stub_, running.name());
@@ -70,7 +70,7 @@ TEST_F(RestartTest, RunningAndQueuedJobsFinishAfterGracefulRestart) {
   // The resumed job learned exactly what an uninterrupted run learns.
   long_spec.set_policy_id("long-again");
   const pb::Job again = Submit(*stub_, long_spec);
-  WaitForState(*stub_, again.name(), pb::SUCCEEDED);
+  WaitForState(*stub_, again.name(), pb::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(PolicyValues(*stub_, "policies/long"), PolicyValues(*stub_, "policies/long-again"));
 }
 
@@ -90,8 +90,8 @@ TEST_F(RestartTest, RunningJobSurvivesACrash) {
   std::vector<pb::JobEvent> all = before.events;
   all.insert(all.end(), rest.events.begin(), rest.events.end());
   ExpectEachTrialOnce(all, 30000);
-  EXPECT_EQ(all.back().state_change().state(), pb::SUCCEEDED);
-  const pb::Job done = WaitForState(*stub_, job.name(), pb::SUCCEEDED);
+  EXPECT_EQ(all.back().state_change().state(), pb::JOB_STATE_SUCCEEDED);
+  const pb::Job done = WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(done.restarts(), 1);
 }
 
@@ -119,7 +119,7 @@ TEST_F(RestartTest, OpenWatchEndsWithUnavailableOnShutdown) {
   cancel.set_name(job.name());
   pb::Job cancelled;
   ASSERT_TRUE(stub_->CancelJob(&cancel_context, cancel, &cancelled).ok());
-  EXPECT_EQ(cancelled.state(), pb::CANCELLED);
+  EXPECT_EQ(cancelled.state(), pb::JOB_STATE_CANCELLED);
 }
 
 }  // namespace

@@ -197,7 +197,7 @@ TEST(DurabilityTest, FullAndNormalAreAcceptedAndOthersRefused) {
     spec.set_from_scratch(true);
     spec.mutable_total_trials()->set_value(5);
     const pb::Job job = Submit(*stub, spec);
-    WaitForState(*stub, job.name(), pb::SUCCEEDED);
+    WaitForState(*stub, job.name(), pb::JOB_STATE_SUCCEEDED);
     EXPECT_EQ(server.Stop(), 0) << mode;
   }
   std::string err;

@@ -35,7 +35,7 @@ class SlowReuseTest : public ServiceTest {
 TEST_F(SlowReuseTest, RunsToTheEnd) {
   ImportOfficeLibrary(*stub_);
   const pb::Job job = Submit(*stub_, SlowSpec(400, 31));
-  const pb::Job done = WaitForState(*stub_, job.name(), pb::SUCCEEDED);
+  const pb::Job done = WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(done.result().scores_size(), 4);
   const WatchResult all = Watch(*stub_, job.name());
   ASSERT_TRUE(all.status.ok()) << all.status.error_message();
@@ -53,7 +53,7 @@ TEST_F(SlowReuseTest, SurvivesRestartAndCancel) {
   ASSERT_EQ(more.events.size(), 50u);
   ExpectGapless(more.events, before.events.back().sequence());
   Cancel(job.name());
-  const pb::Job ended = WaitForState(*stub_, job.name(), pb::CANCELLED);
+  const pb::Job ended = WaitForState(*stub_, job.name(), pb::JOB_STATE_CANCELLED);
   EXPECT_EQ(ended.restarts(), 1);
   const WatchResult all = Watch(*stub_, job.name());
   ASSERT_TRUE(all.status.ok()) << all.status.error_message();
@@ -72,7 +72,7 @@ TEST_F(SlowReuseTest, SurvivesACrash) {
   ASSERT_EQ(more.events.size(), 50u);
   ExpectGapless(more.events, before.events.back().sequence());
   Cancel(job.name());
-  WaitForState(*stub_, job.name(), pb::CANCELLED);
+  WaitForState(*stub_, job.name(), pb::JOB_STATE_CANCELLED);
 }
 
 }  // namespace

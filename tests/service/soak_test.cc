@@ -44,7 +44,9 @@ std::string IntegrityCheck(const std::string& db_path) {
   return result;
 }
 
-bool IsEnd(pb::JobState s) { return s == pb::SUCCEEDED || s == pb::FAILED || s == pb::CANCELLED; }
+bool IsEnd(pb::JobState s) {
+  return s == pb::JOB_STATE_SUCCEEDED || s == pb::JOB_STATE_FAILED || s == pb::JOB_STATE_CANCELLED;
+}
 
 struct Acknowledged {
   pb::Job job;
@@ -149,8 +151,9 @@ TEST(SoakTest, KilledAgainAndAgainLosesNothing) {
     for (const auto& e : all.events)
       terminal += e.has_state_change() && IsEnd(e.state_change().state());
     EXPECT_EQ(terminal, 1);
-    if (a.cancel_accepted) EXPECT_EQ(a.job.state(), pb::CANCELLED);
-    if (a.job.state() == pb::FAILED) ADD_FAILURE() << a.job.error();
+    if (a.cancel_accepted) EXPECT_EQ(a.job.state(), pb::JOB_STATE_CANCELLED);
+    if (a.job.state() == pb::JOB_STATE_FAILED)
+      ADD_FAILURE() << a.job.error().code() << " " << a.job.error().message();
     if (a.job.spec().skip_library()) {
       EXPECT_TRUE(a.job.result().learned_policy().empty());
       streams[a.job.name()] = all.events;
@@ -169,7 +172,7 @@ TEST(SoakTest, KilledAgainAndAgainLosesNothing) {
       data += chunk.data();
     }
     const grpc::Status exported = reader->Finish();
-    if (a.job.state() == pb::SUCCEEDED) {
+    if (a.job.state() == pb::JOB_STATE_SUCCEEDED) {
       EXPECT_EQ(CountTrialEvents(all.events), a.job.spec().total_trials().value());
       ASSERT_TRUE(exported.ok()) << exported.error_message();
       EXPECT_EQ(checksum, Crc32(data.substr(0, data.size() - 4)));
@@ -194,12 +197,13 @@ TEST(SoakTest, KilledAgainAndAgainLosesNothing) {
   // A long job that lived through a crash learned what an uninterrupted run
   // of its spec learns.
   for (const Acknowledged& a : jobs) {
-    if (a.job.state() != pb::SUCCEEDED || a.job.restarts() == 0 || a.job.spec().skip_library()) {
+    if (a.job.state() != pb::JOB_STATE_SUCCEEDED || a.job.restarts() == 0 ||
+        a.job.spec().skip_library()) {
       continue;
     }
     pb::JobSpec again = a.job.spec();
     again.set_policy_id("rerun");
-    const pb::Job rerun = WaitForState(*stub, Submit(*stub, again).name(), pb::SUCCEEDED);
+    const pb::Job rerun = WaitForState(*stub, Submit(*stub, again).name(), pb::JOB_STATE_SUCCEEDED);
     EXPECT_EQ(rerun.result().test_gain(), a.job.result().test_gain()) << a.job.name();
     EXPECT_EQ(rerun.result().average_gain(), a.job.result().average_gain()) << a.job.name();
     break;

@@ -33,10 +33,10 @@ class StoreLifecycleTest : public ::testing::Test {
 
   int64_t Insert() {
     Store::NewJob job;
-    job.job.set_state(pb::QUEUED);
+    job.job.set_state(pb::JOB_STATE_QUEUED);
     job.job.mutable_spec()->set_domain("domains/office");
     job.job.mutable_spec()->set_skip_library(true);
-    job.first_event = StateEvent(pb::QUEUED, "submitted");
+    job.first_event = StateEvent(pb::JOB_STATE_QUEUED, "submitted");
     job.first_event.set_sequence(1);
     bool existed = false;
     auto inserted = store_->InsertJob(job, &existed);
@@ -45,7 +45,7 @@ class StoreLifecycleTest : public ::testing::Test {
   }
 
   pb::JobEvent Event(int64_t sequence) {
-    pb::JobEvent e = StateEvent(pb::RUNNING, "progress");
+    pb::JobEvent e = StateEvent(pb::JOB_STATE_RUNNING, "progress");
     e.set_sequence(sequence);
     return e;
   }
@@ -81,18 +81,18 @@ TEST_F(StoreLifecycleTest, AStaleRunCanNeverWrite) {
       absl::IsAborted(store_->RecordProgress(first->job, first->lease, {Event(3)}).status()));
   ASSERT_TRUE(store_->RecordProgress(second->job, second->lease, {Event(3)}).ok());
   pb::Job done = second->job;
-  done.set_state(pb::SUCCEEDED);
-  pb::JobEvent end = StateEvent(pb::SUCCEEDED, "");
+  done.set_state(pb::JOB_STATE_SUCCEEDED);
+  pb::JobEvent end = StateEvent(pb::JOB_STATE_SUCCEEDED, "");
   end.set_sequence(4);
   ASSERT_TRUE(store_->FinishJob(done, second->lease, {end}).ok());
   // The stale run's end changes nothing: the job stays SUCCEEDED.
   pb::Job stale = first->job;
-  stale.set_state(pb::FAILED);
+  stale.set_state(pb::JOB_STATE_FAILED);
   EXPECT_FALSE(store_->FinishJob(stale, first->lease, {}).ok());
   EXPECT_FALSE(store_->FinishJob(done, second->lease, {}).ok());  // Not RUNNING any more.
   auto stored = store_->GetJob(id);
   ASSERT_TRUE(stored.ok());
-  EXPECT_EQ(stored->state(), pb::SUCCEEDED);
+  EXPECT_EQ(stored->state(), pb::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(*store_->LastSequence(id), 4);
 }
 
@@ -105,9 +105,9 @@ TEST_F(StoreLifecycleTest, ARequestedCancelCannotEndSucceeded) {
   ASSERT_TRUE(progress.ok());
   EXPECT_TRUE(*progress);  // The runner is told.
   pb::Job done = run->job;
-  done.set_state(pb::SUCCEEDED);
+  done.set_state(pb::JOB_STATE_SUCCEEDED);
   EXPECT_TRUE(absl::IsCancelled(store_->FinishJob(done, run->lease, {})));
-  done.set_state(pb::CANCELLED);
+  done.set_state(pb::JOB_STATE_CANCELLED);
   EXPECT_TRUE(store_->FinishJob(done, run->lease, {}).ok());
   EXPECT_TRUE(absl::IsFailedPrecondition(store_->RequestCancel(id)));
 }
@@ -127,7 +127,7 @@ TEST_F(StoreLifecycleTest, AnyEndOfACancelledJobIsCancelled) {
   ASSERT_TRUE(run.ok());
   ASSERT_TRUE(store_->RequestCancel(id).ok());
   pb::Job failed = run->job;
-  failed.set_state(pb::FAILED);
+  failed.set_state(pb::JOB_STATE_FAILED);
   EXPECT_TRUE(absl::IsCancelled(store_->FinishJob(failed, run->lease, {})));
 }
 
@@ -140,19 +140,19 @@ TEST_F(StoreLifecycleTest, ACancelRequestedBeforeAStopEndsTheJobAtRecovery) {
   EXPECT_TRUE(requeued->empty());
   auto job = store_->GetJob(id);
   ASSERT_TRUE(job.ok());
-  EXPECT_EQ(job->state(), pb::CANCELLED);
+  EXPECT_EQ(job->state(), pb::JOB_STATE_CANCELLED);
   auto events = store_->ReadEvents(id, 0, 10);
   ASSERT_TRUE(events.ok());
-  EXPECT_EQ(events->back().state_change().state(), pb::CANCELLED);
+  EXPECT_EQ(events->back().state_change().state(), pb::JOB_STATE_CANCELLED);
   EXPECT_EQ(events->back().sequence(), job->last_sequence());
 }
 
 TEST_F(StoreLifecycleTest, AFinishedJobNoLongerHoldsItsPolicyId) {
   Store::NewJob in;
-  in.job.set_state(pb::QUEUED);
+  in.job.set_state(pb::JOB_STATE_QUEUED);
   in.job.mutable_spec()->set_domain("domains/office");
   in.job.mutable_spec()->set_policy_id("kept");
-  in.first_event = StateEvent(pb::QUEUED, "submitted");
+  in.first_event = StateEvent(pb::JOB_STATE_QUEUED, "submitted");
   in.first_event.set_sequence(1);
   bool existed = false;
   auto inserted = store_->InsertJob(in, &existed);
@@ -165,7 +165,7 @@ TEST_F(StoreLifecycleTest, AFinishedJobNoLongerHoldsItsPolicyId) {
   policy.set_domain("domains/office");
   const std::string table = "not really a table, but bytes";
   pb::Job done = run->job;
-  done.set_state(pb::SUCCEEDED);
+  done.set_state(pb::JOB_STATE_SUCCEEDED);
   ASSERT_TRUE(store_->FinishJob(done, run->lease, {}, &policy, &table).ok());
   ASSERT_TRUE(store_->DeletePolicy("kept").ok());
   // The id is free again once its policy is gone.
@@ -193,7 +193,7 @@ TEST(StoreMigrationTest, QueuedJobsOfASchemaOneDatabaseGetAFreeReservedPolicyId)
   const std::string path = dir + "/old.db";
   pb::Job job;
   job.set_name("jobs/1");
-  job.set_state(pb::QUEUED);
+  job.set_state(pb::JOB_STATE_QUEUED);
   job.mutable_spec()->set_domain("domains/office");
   job.mutable_spec()->add_candidate_policies("policies/job-1");
   pb::Policy policy;
@@ -244,17 +244,28 @@ TEST(StoreMigrationTest, QueuedJobsOfASchemaOneDatabaseGetAFreeReservedPolicyId)
 }
 
 TEST(JobLifecycleTest, TheTableAllowsOnlyItsTransitions) {
-  EXPECT_TRUE(CheckTransition(JobTransition::kClaim, pb::QUEUED, pb::RUNNING, "jobs/1").ok());
-  EXPECT_FALSE(CheckTransition(JobTransition::kClaim, pb::SUCCEEDED, pb::RUNNING, "jobs/1").ok());
-  EXPECT_FALSE(CheckTransition(JobTransition::kFinish, pb::QUEUED, pb::SUCCEEDED, "jobs/1").ok());
-  EXPECT_FALSE(CheckTransition(JobTransition::kFinish, pb::RUNNING, pb::QUEUED, "jobs/1").ok());
-  EXPECT_TRUE(CheckTransition(JobTransition::kInterrupt, pb::RUNNING, pb::QUEUED, "jobs/1").ok());
+  EXPECT_TRUE(
+      CheckTransition(JobTransition::kClaim, pb::JOB_STATE_QUEUED, pb::JOB_STATE_RUNNING, "jobs/1")
+          .ok());
+  EXPECT_FALSE(CheckTransition(JobTransition::kClaim, pb::JOB_STATE_SUCCEEDED,
+                               pb::JOB_STATE_RUNNING, "jobs/1")
+                   .ok());
+  EXPECT_FALSE(CheckTransition(JobTransition::kFinish, pb::JOB_STATE_QUEUED,
+                               pb::JOB_STATE_SUCCEEDED, "jobs/1")
+                   .ok());
+  EXPECT_FALSE(
+      CheckTransition(JobTransition::kFinish, pb::JOB_STATE_RUNNING, pb::JOB_STATE_QUEUED, "jobs/1")
+          .ok());
+  EXPECT_TRUE(CheckTransition(JobTransition::kInterrupt, pb::JOB_STATE_RUNNING,
+                              pb::JOB_STATE_QUEUED, "jobs/1")
+                  .ok());
   EXPECT_EQ(FromStatesSql(JobTransition::kDataLoss), "(1, 2)");
   for (int t = 0; t <= static_cast<int>(JobTransition::kDataLoss); ++t) {
     EXPECT_EQ(static_cast<int>(RuleOf(static_cast<JobTransition>(t)).transition), t)
         << "the table is in JobTransition's order";
   }
-  for (pb::JobState terminal : {pb::SUCCEEDED, pb::FAILED, pb::CANCELLED}) {
+  for (pb::JobState terminal :
+       {pb::JOB_STATE_SUCCEEDED, pb::JOB_STATE_FAILED, pb::JOB_STATE_CANCELLED}) {
     for (int t = 0; t <= static_cast<int>(JobTransition::kDataLoss); ++t) {
       for (int to = 1; to <= 5; ++to) {
         EXPECT_FALSE(CheckTransition(static_cast<JobTransition>(t), terminal,

@@ -100,17 +100,17 @@ TEST_F(StrictnessTest, JobTokensAreBoundToTheStateFilter) {
     spec.set_from_scratch(true);
     spec.mutable_total_trials()->set_value(5);
     spec.set_skip_library(true);
-    WaitForState(*stub_, Submit(*stub_, spec).name(), pb::SUCCEEDED);
+    WaitForState(*stub_, Submit(*stub_, spec).name(), pb::JOB_STATE_SUCCEEDED);
   }
   pb::ListJobsRequest request;
   request.set_page_size(1);
-  request.set_state(pb::SUCCEEDED);
+  request.set_state(pb::JOB_STATE_SUCCEEDED);
   grpc::ClientContext c1;
   pb::ListJobsResponse first;
   ASSERT_TRUE(stub_->ListJobs(&c1, request, &first).ok());
   ASSERT_FALSE(first.next_page_token().empty());
   request.set_page_token(first.next_page_token());
-  request.set_state(pb::FAILED);
+  request.set_state(pb::JOB_STATE_FAILED);
   grpc::ClientContext c2;
   pb::ListJobsResponse out;
   EXPECT_EQ(stub_->ListJobs(&c2, request, &out).error_code(), grpc::StatusCode::INVALID_ARGUMENT);

@@ -41,6 +41,19 @@ const QTable& ConvergedOfficePolicy(int i) {
   return it->second;
 }
 
+grpc::Status ImportStream(pb::PolicyReuse::Stub& stub,
+                          const std::vector<pb::ImportPolicyRequest>& messages,
+                          pb::Policy* response) {
+  grpc::ClientContext context;
+  std::unique_ptr<grpc::ClientWriter<pb::ImportPolicyRequest>> writer =
+      stub.ImportPolicy(&context, response);
+  for (const pb::ImportPolicyRequest& m : messages) {
+    if (!writer->Write(m)) break;  // The server answered; Finish says how.
+  }
+  writer->WritesDone();
+  return writer->Finish();
+}
+
 grpc::Status TryImportOffice(pb::PolicyReuse::Stub& stub, const std::string& id, int x, int y,
                              const QTable& q, pb::Policy* response) {
   pb::ImportPolicyRequest request;
@@ -50,8 +63,7 @@ grpc::Status TryImportOffice(pb::PolicyReuse::Stub& stub, const std::string& id,
   *p->mutable_task() = TaskAt(x, y);
   p->mutable_q_table()->set_num_states(q.num_states());
   for (double v : q.values()) p->mutable_q_table()->add_values(v);
-  grpc::ClientContext context;
-  return stub.ImportPolicy(&context, request, response);
+  return ImportStream(stub, {request}, response);
 }
 
 pb::Policy ImportOffice(pb::PolicyReuse::Stub& stub, const std::string& id, int x, int y,
@@ -66,7 +78,7 @@ std::vector<double> PolicyValues(pb::PolicyReuse::Stub& stub, const std::string&
   grpc::ClientContext context;
   pb::GetPolicyRequest request;
   request.set_name(policy);
-  request.set_view(pb::FULL);
+  request.set_view(pb::POLICY_VIEW_FULL);
   pb::Policy p;
   const grpc::Status s = stub.GetPolicy(&context, request, &p);
   EXPECT_TRUE(s.ok()) << policy << ": " << s.error_message();

@@ -24,6 +24,12 @@ pb::JobSpec OfficeSpec(int x, int y, uint64_t seed = 7);
 // A converged Q table for office task Omega_i (cached per process).
 const QTable& ConvergedOfficePolicy(int i);
 
+// ImportPolicy's client stream: sends `messages` in order (stopping early if
+// the server has already answered), then returns the call's status.
+grpc::Status ImportStream(pb::PolicyReuse::Stub& stub,
+                          const std::vector<pb::ImportPolicyRequest>& messages,
+                          pb::Policy* response);
+
 // Imports `q` as policies/{id} for goal (x, y) of the office domain; the
 // Try form returns the status instead of expecting OK.
 grpc::Status TryImportOffice(pb::PolicyReuse::Stub& stub, const std::string& id, int x, int y,

@@ -125,9 +125,8 @@ TEST_F(ValidationTest, ImportPolicyRejectsBadTables) {
     p->mutable_q_table()->set_num_states(504);
     for (double v : good.values()) p->mutable_q_table()->add_values(v);
     mutate(request);
-    grpc::ClientContext context;
     pb::Policy out;
-    return stub_->ImportPolicy(&context, request, &out);
+    return ImportStream(*stub_, {request}, &out);
   };
   struct Case {
     const char* name;
@@ -189,7 +188,7 @@ TEST_F(ValidationTest, DomainsValidateMapsAndProtectUse) {
   *spec.mutable_task() = TaskAt(3, 1);
   spec.mutable_total_trials()->set_value(10);
   const pb::Job job = Submit(*stub_, spec);
-  WaitForState(*stub_, job.name(), pb::SUCCEEDED);
+  WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
   const auto remove = [&](const std::string& name) {
     pb::DeleteDomainRequest request;
     request.set_name(name);

@@ -27,7 +27,7 @@ TEST_F(WatchTest, ResumesMidStreamWithNoGapOrDuplicate) {
   ASSERT_TRUE(rest.status.ok()) << rest.status.error_message();
   ExpectGapless(rest.events, last_seen);
   EXPECT_EQ(CountTrialEvents(first.events) + CountTrialEvents(rest.events), 20000);
-  EXPECT_EQ(rest.events.back().state_change().state(), pb::SUCCEEDED);
+  EXPECT_EQ(rest.events.back().state_change().state(), pb::JOB_STATE_SUCCEEDED);
 
   // After the end, a watch replays from the store: the same events.
   const WatchResult replay = Watch(*stub_, job.name(), 0);
@@ -76,7 +76,7 @@ TEST_F(WatchTest, SlowWatcherDoesNotHoldTheJobBack) {
   auto reader = stub_->WatchJob(&context, request);
   pb::JobEvent event;
   ASSERT_TRUE(reader->Read(&event));
-  WaitForState(*stub_, job.name(), pb::SUCCEEDED);
+  WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
   // The stalled watcher still gets every event, in order, from the store.
   std::vector<pb::JobEvent> events = {event};
   while (reader->Read(&event)) events.push_back(event);

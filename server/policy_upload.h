@@ -1,0 +1,62 @@
+// Assembling ImportPolicy's client stream: the first message's metadata and
+// the Q table's bytes from every message's `data`, under a total limit, then
+// the decoded table. The service keeps the RPC handler to reading the
+// stream and storing the result; the rules of the stream live here.
+#ifndef POLICY_REUSE_SERVER_POLICY_UPLOAD_H_
+#define POLICY_REUSE_SERVER_POLICY_UPLOAD_H_
+
+#include <cstdint>
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "common/q_table.h"
+#include "policyreuse/v1/policy_reuse.pb.h"
+
+namespace policy_reuse::server {
+
+namespace pb = ::policyreuse::v1;
+
+// Default of --max_import_bytes, the most `data` one ImportPolicy may send
+// in all: twice the binary table of the largest domain (1024x1024 states x 4
+// actions x 8 bytes = 32 MiB), so that the largest table imports in BINARY
+// with room to spare, while a stream can never make the server buffer more
+// than this (plus one message).
+inline constexpr int64_t kDefaultMaxImportBytes = int64_t{64} << 20;
+
+class PolicyUpload {
+ public:
+  // `max_data_bytes`: the most `data`, summed over the stream (> 0).
+  explicit PolicyUpload(int64_t max_data_bytes) : max_data_bytes_(max_data_bytes) {}
+
+  // Takes the next message of the stream (its `data` is moved out).
+  // INVALID_ARGUMENT when the first one has no `policy` or its format is
+  // not an ExportFormat, or a later one carries metadata (policy_id,
+  // policy, format); RESOURCE_EXHAUSTED, naming --max_import_bytes, when the
+  // data so far passes max_data_bytes.
+  absl::Status Add(pb::ImportPolicyRequest& message);
+
+  // After the last message. INVALID_ARGUMENT when there was none, or when
+  // the table came both inline (policy.q_table) and as `data`.
+  absl::Status Finish() const;
+
+  // Valid after Finish() succeeded.
+  const std::string& policy_id() const { return first_.policy_id(); }
+  const pb::Policy& policy() const { return first_.policy(); }
+
+  // The table, decoded from `data` (or taken from policy.q_table) and
+  // checked to have `expected_states` states and finite values:
+  // INVALID_ARGUMENT naming the field otherwise. Call once; it releases the
+  // buffered bytes.
+  absl::StatusOr<QTable> TakeTable(int expected_states);
+
+ private:
+  const int64_t max_data_bytes_;
+  int64_t messages_ = 0;
+  pb::ImportPolicyRequest first_;  // Without its data.
+  std::string data_;
+};
+
+}  // namespace policy_reuse::server
+
+#endif  // POLICY_REUSE_SERVER_POLICY_UPLOAD_H_
