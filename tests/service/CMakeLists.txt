@@ -4,6 +4,7 @@ add_executable(pr_service_tests
   cancel_test.cc
   flow_test.cc
   grpcurl_test.cc
+  import_test.cc
   library_test.cc
   lifecycle_test.cc
   limits_test.cc

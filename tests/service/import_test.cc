@@ -1,0 +1,189 @@
+// ImportPolicy's client stream: a table of the largest domain imports under
+// the default limits and exports back byte for byte; the stream's rules
+// (metadata first and only there, one way of sending the table) and its
+// total limit give INVALID_ARGUMENT / RESOURCE_EXHAUSTED naming the field.
+#include <string>
+#include <vector>
+
+#include "common/policy_codec.h"
+#include "common/q_table.h"
+#include "gtest/gtest.h"
+#include "tests/service/test_util.h"
+
+namespace policy_reuse::testing {
+namespace {
+
+std::string OpenMap(int w, int h) {
+  std::string text;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) text += (x == 0 || y == 0 || x == w - 1 || y == h - 1) ? '#' : '.';
+    text += '\n';
+  }
+  return text;
+}
+
+void CreateDomain(pb::PolicyReuse::Stub& stub, const std::string& id, const std::string& map) {
+  pb::CreateDomainRequest request;
+  request.set_domain_id(id);
+  request.mutable_domain()->set_map_text(map);
+  grpc::ClientContext context;
+  pb::Domain out;
+  const grpc::Status s = stub.CreateDomain(&context, request, &out);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+}
+
+// A table whose every value differs, so a lost, repeated or reordered chunk
+// changes the bytes.
+QTable DistinctTable(int num_states) {
+  QTable q(num_states);
+  for (size_t i = 0; i < q.values().size(); ++i) {
+    q.mutable_values()[i] = static_cast<double>(i) * 1e-7 - 0.5;
+  }
+  return q;
+}
+
+// The metadata message for policies/{id} on `domain` with goal (x, y).
+pb::ImportPolicyRequest Metadata(const std::string& id, const std::string& domain, int x, int y) {
+  pb::ImportPolicyRequest first;
+  first.set_policy_id(id);
+  first.mutable_policy()->set_domain(domain);
+  *first.mutable_policy()->mutable_task() = TaskAt(x, y);
+  return first;
+}
+
+// `first`, then `data` in chunks of `chunk` bytes.
+std::vector<pb::ImportPolicyRequest> Stream(pb::ImportPolicyRequest first, const std::string& data,
+                                            size_t chunk) {
+  std::vector<pb::ImportPolicyRequest> messages = {std::move(first)};
+  for (size_t at = 0; at < data.size(); at += chunk) {
+    pb::ImportPolicyRequest m;
+    m.set_data(data.substr(at, chunk));
+    messages.push_back(std::move(m));
+  }
+  return messages;
+}
+
+std::string ExportBinary(pb::PolicyReuse::Stub& stub, const std::string& name) {
+  pb::ExportPolicyRequest request;
+  request.set_name(name);
+  request.set_format(pb::EXPORT_FORMAT_BINARY);
+  grpc::ClientContext context;
+  auto reader = stub.ExportPolicy(&context, request);
+  std::string out;
+  for (pb::ExportPolicyResponse chunk; reader->Read(&chunk);) out += chunk.data();
+  const grpc::Status s = reader->Finish();
+  EXPECT_TRUE(s.ok()) << s.error_message();
+  return out;
+}
+
+class ImportTest : public ServiceTest {};
+
+// Default flags: --max_message_bytes 16 MiB, --max_import_bytes 64 MiB.
+TEST_F(ImportTest, ALargestDomainTableImportsAndExportsByteIdentical) {
+  CreateDomain(*stub_, "huge", OpenMap(1024, 1024));
+  const std::string binary = EncodeQTableBinary(DistinctTable(1024 * 1024));
+  ASSERT_GT(binary.size(), size_t{32} << 20);  // Twice the per-message limit.
+  pb::Policy imported;
+  const grpc::Status s = ImportStream(
+      *stub_, Stream(Metadata("huge-table", "domains/huge", 512, 512), binary, 64 << 10),
+      &imported);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  EXPECT_EQ(imported.name(), "policies/huge-table");
+  EXPECT_EQ(imported.num_states(), 1024 * 1024);
+  EXPECT_EQ(imported.checksum(), QTableChecksum(binary));
+  const std::string exported = ExportBinary(*stub_, imported.name());
+  EXPECT_EQ(exported.size(), binary.size());
+  EXPECT_TRUE(exported == binary) << "the exported table differs from the imported one";
+}
+
+class ImportLimitsTest : public ServiceTest {
+ protected:
+  ImportLimitsTest() : ServiceTest({"--max_import_bytes=100000"}) {}
+};
+
+TEST_F(ImportLimitsTest, TheStreamsRulesAndTotalLimitNameTheField) {
+  CreateDomain(*stub_, "small", OpenMap(40, 40));  // 1600 states: 51,220 bytes.
+  CreateDomain(*stub_, "large", OpenMap(60, 60));  // 3600 states: 115,220 bytes.
+  const QTable small = DistinctTable(1600);
+  const std::string small_binary = EncodeQTableBinary(small);
+  const std::string large_binary = EncodeQTableBinary(DistinctTable(3600));
+  struct Case {
+    const char* name;
+    std::vector<pb::ImportPolicyRequest> messages;
+    grpc::StatusCode code;
+    const char* part;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"over --max_import_bytes",
+                   Stream(Metadata("p", "domains/large", 5, 5), large_binary, 8192),
+                   grpc::StatusCode::RESOURCE_EXHAUSTED, "--max_import_bytes"});
+  cases.push_back({"empty stream", {}, grpc::StatusCode::INVALID_ARGUMENT, "policy"});
+  {
+    pb::ImportPolicyRequest no_policy;
+    no_policy.set_data(small_binary);
+    cases.push_back(
+        {"no policy", {no_policy}, grpc::StatusCode::INVALID_ARGUMENT, "policy is unset"});
+  }
+  {
+    auto messages = Stream(Metadata("p", "domains/small", 5, 5), small_binary, 8192);
+    messages[2].set_policy_id("other");
+    cases.push_back(
+        {"metadata in a later message", messages, grpc::StatusCode::INVALID_ARGUMENT, "message 3"});
+  }
+  {
+    auto first = Metadata("p", "domains/small", 5, 5);
+    first.set_format(static_cast<pb::ExportFormat>(99));
+    cases.push_back({"unknown format", Stream(first, small_binary, 8192),
+                     grpc::StatusCode::INVALID_ARGUMENT, "format is 99"});
+  }
+  {
+    auto first = Metadata("p", "domains/small", 5, 5);
+    first.mutable_policy()->mutable_q_table()->set_num_states(1600);
+    cases.push_back({"table inline and as data", Stream(first, small_binary, 8192),
+                     grpc::StatusCode::INVALID_ARGUMENT, "policy.q_table and data"});
+  }
+  {
+    std::string corrupt = small_binary;
+    corrupt[100] ^= 1;
+    cases.push_back({"corrupt bytes", Stream(Metadata("p", "domains/small", 5, 5), corrupt, 8192),
+                     grpc::StatusCode::INVALID_ARGUMENT, "data (EXPORT_FORMAT_BINARY"});
+  }
+  cases.push_back(
+      {"wrong state count",
+       Stream(Metadata("p", "domains/small", 5, 5), EncodeQTableBinary(DistinctTable(1601)), 8192),
+       grpc::StatusCode::INVALID_ARGUMENT, "domain has 1600"});
+  for (const Case& c : cases) {
+    pb::Policy out;
+    const grpc::Status s = ImportStream(*stub_, c.messages, &out);
+    EXPECT_EQ(s.error_code(), c.code) << c.name << ": " << s.error_message();
+    EXPECT_NE(s.error_message().find(c.part), std::string::npos)
+        << c.name << ": " << s.error_message();
+  }
+
+  // Under the limit, in BINARY and in JSON, any chunking, also all data in
+  // the first message.
+  pb::Policy binary;
+  ASSERT_TRUE(ImportStream(*stub_,
+                           Stream(Metadata("bin", "domains/small", 5, 5), small_binary, 1000),
+                           &binary)
+                  .ok());
+  auto whole = Metadata("whole", "domains/small", 5, 5);
+  whole.set_data(small_binary);
+  pb::Policy in_one;
+  ASSERT_TRUE(ImportStream(*stub_, {whole}, &in_one).ok());
+  CreateDomain(*stub_, "tiny", OpenMap(20, 20));  // JSON is bigger: 400 states.
+  const QTable tiny = DistinctTable(400);
+  auto json_first = Metadata("json", "domains/tiny", 5, 5);
+  json_first.set_format(pb::EXPORT_FORMAT_JSON);
+  pb::Policy json;
+  const grpc::Status js =
+      ImportStream(*stub_, Stream(json_first, EncodeQTableJson(tiny), 7777), &json);
+  ASSERT_TRUE(js.ok()) << js.error_message();
+  for (const pb::Policy* p : {&binary, &in_one}) {
+    EXPECT_EQ(ExportBinary(*stub_, p->name()), small_binary) << p->name();
+  }
+  EXPECT_EQ(ExportBinary(*stub_, json.name()), EncodeQTableBinary(tiny));
+}
+
+}  // namespace
+}  // namespace policy_reuse::testing
