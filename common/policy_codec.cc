@@ -57,17 +57,34 @@ absl::Status NonFinite(size_t index) {
 }  // namespace
 
 uint32_t Crc32(absl::string_view bytes) {
-  static const std::array<uint32_t, 256> table = [] {
-    std::array<uint32_t, 256> t{};
+  // Slicing-by-8 (Intel's, as in zlib): eight bytes per step through eight
+  // tables instead of one byte through one. Q tables are large (32 MiB for
+  // a 1024x1024 domain) and checked on every store read, so the bytewise
+  // loop was most of a big job's time outside learning.
+  static const auto tables = [] {
+    std::array<std::array<uint32_t, 256>, 8> t{};
     for (uint32_t i = 0; i < 256; ++i) {
       uint32_t c = i;
       for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
+      t[0][i] = c;
+    }
+    for (uint32_t i = 0; i < 256; ++i) {
+      for (int k = 1; k < 8; ++k) t[k][i] = (t[k - 1][i] >> 8) ^ t[0][t[k - 1][i] & 0xff];
     }
     return t;
   }();
+  const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
+  size_t n = bytes.size();
   uint32_t crc = 0xFFFFFFFFu;
-  for (const char ch : bytes) crc = table[(crc ^ static_cast<uint8_t>(ch)) & 0xff] ^ (crc >> 8);
+  for (; n >= 8; p += 8, n -= 8) {
+    // Little-endian loads, whatever the host's order.
+    const uint32_t lo = (p[0] | p[1] << 8 | p[2] << 16 | static_cast<uint32_t>(p[3]) << 24) ^ crc;
+    const uint32_t hi = p[4] | p[5] << 8 | p[6] << 16 | static_cast<uint32_t>(p[7]) << 24;
+    crc = tables[7][lo & 0xff] ^ tables[6][(lo >> 8) & 0xff] ^ tables[5][(lo >> 16) & 0xff] ^
+          tables[4][lo >> 24] ^ tables[3][hi & 0xff] ^ tables[2][(hi >> 8) & 0xff] ^
+          tables[1][(hi >> 16) & 0xff] ^ tables[0][hi >> 24];
+  }
+  for (; n > 0; ++p, --n) crc = tables[0][(crc ^ *p) & 0xff] ^ (crc >> 8);
   return crc ^ 0xFFFFFFFFu;
 }
 
@@ -82,7 +99,14 @@ std::string EncodeQTableBinary(const QTable& q) {
   PutU32(out, kPolicyFormatVersion);
   PutU32(out, static_cast<uint32_t>(q.num_states()));
   PutU32(out, kNumActions);
-  for (const double v : q.values()) PutF64(out, v);
+  if constexpr (std::endian::native == std::endian::little) {
+    // The format's byte order: the values are already laid out as stored.
+    const size_t header = out.size();
+    out.resize(header + q.values().size() * 8);
+    std::memcpy(out.data() + header, q.values().data(), q.values().size() * 8);
+  } else {
+    for (const double v : q.values()) PutF64(out, v);
+  }
   PutU32(out, Crc32(out));
   return out;
 }
@@ -111,10 +135,19 @@ absl::StatusOr<QTable> DecodeQTableBinary(absl::string_view bytes) {
     return absl::DataLossError("binary Q table checksum mismatch: the data is corrupt");
   }
   QTable q(static_cast<int>(num_states));
-  for (size_t i = 0; i < values; ++i) {
-    const double v = GetF64(bytes, kHeaderBytes + i * 8);
-    if (!std::isfinite(v)) return NonFinite(i);
-    q.mutable_values()[i] = v;
+  double* out = q.mutable_values().data();
+  if constexpr (std::endian::native == std::endian::little) {
+    std::memcpy(out, bytes.data() + kHeaderBytes, values * 8);
+  } else {
+    for (size_t i = 0; i < values; ++i) out[i] = GetF64(bytes, kHeaderBytes + i * 8);
+  }
+  // One pass with no early exit (vectorizes), then the first bad index.
+  bool all_finite = true;
+  for (size_t i = 0; i < values; ++i) all_finite &= std::isfinite(out[i]);
+  if (!all_finite) {
+    for (size_t i = 0; i < values; ++i) {
+      if (!std::isfinite(out[i])) return NonFinite(i);
+    }
   }
   return q;
 }
