@@ -7,8 +7,11 @@
 // generation), submits a task on the office domain (goal 12,15 by default),
 // prints a line every 100 trials and at phase changes, each candidate's
 // similarity W_i and the result. A dropped stream is resumed with
-// after_sequence. Exits 0 if the job ends JOB_STATE_SUCCEEDED, 2 if it ends
-// JOB_STATE_FAILED or JOB_STATE_CANCELLED, 10 + the gRPC status code if a call fails (as prclient does).
+// after_sequence. Then it exports the learned policy (a server stream) and
+// imports it again as a copy (a client stream: metadata first, then the
+// table's bytes in chunks). Exits 0 if the job ends JOB_STATE_SUCCEEDED, 2
+// if it ends JOB_STATE_FAILED or JOB_STATE_CANCELLED, 10 + the gRPC status
+// code if a call fails (as prclient does).
 'use strict';
 
 const path = require('node:path');
@@ -48,6 +51,31 @@ function call(method, request) {
     const deadline = new Date(Date.now() + 30_000);
     client[method](request, metadata, { deadline }, (err, response) =>
       err ? reject(err) : resolve(response));
+  });
+}
+
+// ExportPolicy: the table's binary bytes, from the stream's chunks.
+function exportTable(name) {
+  return new Promise((resolve, reject) => {
+    const chunks = [];
+    const stream = client.ExportPolicy({ name, format: 'EXPORT_FORMAT_BINARY' }, metadata);
+    stream.on('data', (response) => chunks.push(response.data));
+    stream.on('error', reject);
+    stream.on('end', () => resolve(Buffer.concat(chunks)));
+  });
+}
+
+// ImportPolicy: the metadata in the first message, then 64 KiB chunks of
+// the table, so that a table of any size stays under the message limit.
+function importTable(metadataMessage, data) {
+  return new Promise((resolve, reject) => {
+    const stream = client.ImportPolicy(metadata, (err, policy) =>
+      err ? reject(err) : resolve(policy));
+    stream.write(metadataMessage);
+    for (let at = 0; at < data.length; at += 64 << 10) {
+      stream.write({ data: data.subarray(at, at + (64 << 10)) });
+    }
+    stream.end();
   });
 }
 
@@ -130,6 +158,17 @@ async function main() {
   console.log(`learned policy: ${r.learned_policy || '(not stored)'}`);
   console.log(`average gain:   ${r.average_gain.toFixed(4)}`);
   console.log(`test gain:      ${r.test_gain.toFixed(4)} (${r.test_steps.toFixed(1)} steps)`);
+  if (r.learned_policy) {
+    const learned = await call('GetPolicy', { name: r.learned_policy });
+    const table = await exportTable(r.learned_policy);
+    const copy = await importTable(
+      { policy: { domain: learned.domain, task: learned.task, display_name: 'copy' },
+        format: 'EXPORT_FORMAT_BINARY' },
+      table);
+    const same = copy.checksum === learned.checksum ? 'checksum matches' : 'CHECKSUM DIFFERS';
+    console.log(`re-imported:    ${copy.name} (${table.length} bytes, ${same})`);
+    if (copy.checksum !== learned.checksum) return 1;
+  }
   return 0;
 }
 

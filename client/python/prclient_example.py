@@ -10,9 +10,11 @@ nothing to build or install first.
 Submits a task on the office domain (goal 12,15 by default), prints a line
 every 100 trials and at phase changes, each candidate's similarity W_i, and
 the result. A dropped stream is resumed with after_sequence, as the API
-intends. Exits 0 if the job ends JOB_STATE_SUCCEEDED, 2 if it ends
-JOB_STATE_FAILED or JOB_STATE_CANCELLED, and
-10 + the gRPC status code if a call fails (as prclient does).
+intends. Then it exports the learned policy (a server stream) and imports it
+again as a copy (a client stream). Exits 0 if the job ends
+JOB_STATE_SUCCEEDED (and the copy's checksum matches), 2 if it ends
+JOB_STATE_FAILED or JOB_STATE_CANCELLED, and 10 + the gRPC status code if a
+call fails (as prclient does).
 """
 
 import argparse
@@ -77,6 +79,27 @@ def watch(stub, pb, job_name, metadata, on_event, attempts=8):
             time.sleep(delay)
 
 
+def reimport(stub, pb, name, metadata):
+    """Exports policy `name` (a server stream) and imports it again as a copy
+    (a client stream: the metadata first, then the table in 64 KiB chunks,
+    so a table of any size stays under the message limit)."""
+    learned = stub.GetPolicy(pb.GetPolicyRequest(name=name), metadata=metadata, timeout=30)
+    request = pb.ExportPolicyRequest(name=name, format=pb.EXPORT_FORMAT_BINARY)
+    table = b"".join(r.data for r in stub.ExportPolicy(request, metadata=metadata, timeout=60))
+
+    def messages():
+        yield pb.ImportPolicyRequest(
+            policy=pb.Policy(domain=learned.domain, task=learned.task, display_name="copy"),
+            format=pb.EXPORT_FORMAT_BINARY)
+        for at in range(0, len(table), 64 << 10):
+            yield pb.ImportPolicyRequest(data=table[at:at + (64 << 10)])
+
+    copy = stub.ImportPolicy(messages(), metadata=metadata, timeout=60)
+    same = "checksum matches" if copy.checksum == learned.checksum else "CHECKSUM DIFFERS"
+    print(f"re-imported:    {copy.name} ({len(table)} bytes, {same})")
+    return copy.checksum == learned.checksum
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--server", default=os.environ.get("PRSERVER_ADDRESS", "127.0.0.1:50051"))
@@ -126,6 +149,9 @@ def main():
 
                 watch(stub, pb, job.name, metadata, on_event)
                 job = stub.GetJob(pb.GetJobRequest(name=job.name), metadata=metadata, timeout=30)
+                r = job.result
+                if job.state == pb.JOB_STATE_SUCCEEDED and r.learned_policy:
+                    copied = reimport(stub, pb, r.learned_policy, metadata)
             except grpc.RpcError as e:
                 print(f"prclient_example: {e.code().name}: {e.details()}", file=sys.stderr)
                 return 10 + e.code().value[0]
@@ -144,7 +170,9 @@ def main():
                 print(f"learned policy: {r.learned_policy or '(not stored)'}")
                 print(f"average gain:   {r.average_gain:.4f}")
                 print(f"test gain:      {r.test_gain:.4f} ({r.test_steps:.1f} steps)")
-            return 0 if job.state == pb.JOB_STATE_SUCCEEDED else 2
+            if job.state != pb.JOB_STATE_SUCCEEDED:
+                return 2
+            return 0 if not r.learned_policy or copied else 1
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The Python or Node.js example client, generated from proto/ alone, against
-# a real prserver: it must submit a task, stream its gains and see the job
-# succeed.
+# a real prserver: it must submit a task, stream its gains, see the job
+# succeed, and export the learned policy and stream it back in.
 #
 #   other_languages_test.sh PRSERVER python|node
 # Exits 77 (skipped) for node when its npm packages cannot be installed.
@@ -44,5 +44,7 @@ check() { if eval "$1"; then passed=$((passed + 1)); else failed=$((failed + 1))
 check '[[ $code -eq 0 ]]' "the $LANGUAGE example exited $code"
 check 'grep -q JOB_STATE_SUCCEEDED "$WORK/out"' "the job did not end JOB_STATE_SUCCEEDED"
 check '[[ $(grep -c "trial" "$WORK/out") -ge 10 ]]' "fewer than 10 trial lines streamed"
+check 'grep -q "re-imported: .*checksum matches" "$WORK/out"' \
+  "the learned policy did not export and stream back in with the same checksum"
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]
