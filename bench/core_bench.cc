@@ -1,12 +1,15 @@
 // Throughput of the learning core, single-threaded: environment steps per
 // second (items_per_second) of Q-learning under each exploration strategy
-// of the paper, of the greedy tests, and of Environment::Step alone.
+// of the paper, of the greedy tests, and of Environment::Step alone; and the
+// Q table codec on a 1000x1000 domain's table (bytes_per_second), which a
+// big domain's job runs on every candidate and on its result.
 //
 // The learning benchmarks replay the experiments' pattern: one trial per
 // iteration, a fresh Q table every K = 2000 trials so that the schedules
 // (epsilon, tau) sweep their whole range as in a learning process.
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "benchmark/benchmark.h"
@@ -15,6 +18,7 @@
 #include "common/evaluation.h"
 #include "common/exploration.h"
 #include "common/office.h"
+#include "common/policy_codec.h"
 #include "common/q_learning.h"
 #include "common/q_table.h"
 #include "common/random.h"
@@ -98,6 +102,36 @@ void BM_EnvironmentStep(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_EnvironmentStep);
+
+// A 1000x1000 domain's table, 32 MB in the binary form.
+const QTable& BigTable() {
+  static const QTable* const q = [] {
+    auto* t = new QTable(1000 * 1000);
+    for (size_t i = 0; i < t->values().size(); ++i) t->mutable_values()[i] = 1e-7 * i;
+    return t;
+  }();
+  return *q;
+}
+
+void BM_EncodeQTableBinary1000x1000(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(EncodeQTableBinary(BigTable()));
+  state.SetBytesProcessed(state.iterations() * BigTable().values().size() * 8);
+}
+BENCHMARK(BM_EncodeQTableBinary1000x1000)->Unit(benchmark::kMillisecond);
+
+void BM_DecodeQTableBinary1000x1000(benchmark::State& state) {
+  const std::string bytes = EncodeQTableBinary(BigTable());
+  for (auto _ : state) benchmark::DoNotOptimize(DecodeQTableBinary(bytes));
+  state.SetBytesProcessed(state.iterations() * bytes.size());
+}
+BENCHMARK(BM_DecodeQTableBinary1000x1000)->Unit(benchmark::kMillisecond);
+
+void BM_QTableChecksum1000x1000(benchmark::State& state) {
+  const std::string bytes = EncodeQTableBinary(BigTable());
+  for (auto _ : state) benchmark::DoNotOptimize(QTableChecksum(bytes));
+  state.SetBytesProcessed(state.iterations() * bytes.size());
+}
+BENCHMARK(BM_QTableChecksum1000x1000)->Unit(benchmark::kMillisecond);
 
 // Step with the noise given: the geometry (move, obstacle test, state of the
 // new position) without the two random draws.
