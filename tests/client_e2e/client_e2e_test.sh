@@ -215,6 +215,22 @@ run "import duplicate id" 16 policies import --domain office --goal 12,15 \
 run "import wrong size" 13 policies import --domain office --goal 1,1 \
   --file <(printf '{"format":"policy-reuse/q-table","version":1,"q":[[0,0,0,0]]}')
 run "policies get missing" 15 policies get nope
+# The largest domain's table, 32 MiB (twice the server's default message
+# limit), streams in and exports back byte for byte.
+/usr/bin/python3 - "$WORK" <<'PY'
+import array, struct, sys, zlib
+n, work = 1024, sys.argv[1]
+rows = ["#" * n] + ["#" + "." * (n - 2) + "#"] * (n - 2) + ["#" * n]
+open(work + "/huge.map", "w").write("\n".join(rows) + "\n")
+body = b"PRQT" + struct.pack("<III", 1, n * n, 4) + array.array("d", (i * 1e-7 for i in range(n * n * 4))).tobytes()
+open(work + "/huge.bin", "wb").write(body + struct.pack("<I", zlib.crc32(body)))
+PY
+run "domains create huge" 0 domains create huge --map-file "$WORK/huge.map"
+run "import huge" 0 policies import --domain huge --goal 5,5 --file "$WORK/huge.bin" \
+  --policy-id huge-p
+run "export huge" 0 policies export huge-p --out "$WORK/huge-again.bin"
+if cmp -s "$WORK/huge.bin" "$WORK/huge-again.bin"; then pass; else fail "huge round trip differs"; fi
+rm -f "$WORK/huge.bin" "$WORK/huge-again.bin"
 
 # --- a watch that outlives the server ------------------------------------------
 # The job is long enough to be running through the restart, and is
