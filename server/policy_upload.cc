@@ -26,6 +26,12 @@ absl::Status PolicyUpload::Add(pb::ImportPolicyRequest& message) {
         "message ", index + 1,
         " of the stream sets policy_id, policy or format; only the first message may, later "
         "ones carry data only"));
+  } else if (message.data().empty()) {
+    // So that the stream's length is bounded by --max_import_bytes too.
+    return absl::InvalidArgumentError(
+        absl::StrCat("message ", index + 1,
+                     " of the stream has no data; after the first, every "
+                     "message carries a chunk of the table"));
   }
   const int64_t total = static_cast<int64_t>(data_.size() + message.data().size());
   if (total > max_data_bytes_) {

@@ -32,8 +32,9 @@ class PolicyUpload {
   // Takes the next message of the stream (its `data` is moved out).
   // INVALID_ARGUMENT when the first one has no `policy` or its format is
   // not an ExportFormat, or a later one carries metadata (policy_id,
-  // policy, format); RESOURCE_EXHAUSTED, naming --max_import_bytes, when the
-  // data so far passes max_data_bytes.
+  // policy, format) or no data (so a stream has at most max_data_bytes + 1
+  // messages); RESOURCE_EXHAUSTED, naming --max_import_bytes, when the data
+  // so far passes max_data_bytes.
   absl::Status Add(pb::ImportPolicyRequest& message);
 
   // After the last message. INVALID_ARGUMENT when there was none, or when

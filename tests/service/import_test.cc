@@ -131,6 +131,12 @@ TEST_F(ImportLimitsTest, TheStreamsRulesAndTotalLimitNameTheField) {
         {"metadata in a later message", messages, grpc::StatusCode::INVALID_ARGUMENT, "message 3"});
   }
   {
+    auto messages = Stream(Metadata("p", "domains/small", 5, 5), small_binary, 8192);
+    messages.insert(messages.begin() + 2, pb::ImportPolicyRequest());
+    cases.push_back({"a later message without data", messages, grpc::StatusCode::INVALID_ARGUMENT,
+                     "message 3 of the stream has no data"});
+  }
+  {
     auto first = Metadata("p", "domains/small", 5, 5);
     first.set_format(static_cast<pb::ExportFormat>(99));
     cases.push_back({"unknown format", Stream(first, small_binary, 8192),
