@@ -80,6 +80,29 @@ TEST(Crc32Test, CheckValue) {
   EXPECT_EQ(Crc32("The quick brown fox jumps over the lazy dog"), 0x414FA339u);
 }
 
+// The bit-at-a-time definition, against the eight-bytes-at-a-time code:
+// every length around the 8-byte steps, at every alignment.
+uint32_t ReferenceCrc32(absl::string_view bytes) {
+  uint32_t crc = 0xFFFFFFFFu;
+  for (const char ch : bytes) {
+    crc ^= static_cast<uint8_t>(ch);
+    for (int k = 0; k < 8; ++k) crc = (crc & 1) ? 0xEDB88320u ^ (crc >> 1) : crc >> 1;
+  }
+  return crc ^ 0xFFFFFFFFu;
+}
+
+TEST(Crc32Test, MatchesTheDefinitionAtEveryLengthAndAlignment) {
+  Rng rng = MakeRng(5, 6);
+  std::string bytes(300, '\0');
+  for (char& c : bytes) c = static_cast<char>(UniformIndex(rng, 256));
+  for (size_t start = 0; start < 8; ++start) {
+    for (size_t n = 0; start + n <= bytes.size(); ++n) {
+      const absl::string_view v = absl::string_view(bytes).substr(start, n);
+      ASSERT_EQ(Crc32(v), ReferenceCrc32(v)) << "start " << start << ", length " << n;
+    }
+  }
+}
+
 TEST(BinaryCodecTest, RoundTripsExactly) {
   for (const int states : {1, 7, 504}) {
     const QTable q = VariedTable(states, states);
