@@ -79,6 +79,8 @@ ABSL_FLAG(int, max_message_bytes, policy_reuse::server::kDefaultMaxMessageBytes,
 ABSL_FLAG(int64_t, max_import_bytes, policy_reuse::server::kDefaultMaxImportBytes,
           "Most Q table bytes one ImportPolicy stream may send in all; the server buffers them "
           "until the stream ends.");
+ABSL_FLAG(int, max_concurrent_imports, policy_reuse::server::kDefaultMaxConcurrentImports,
+          "Most ImportPolicy streams open at once (each buffers up to --max_import_bytes).");
 ABSL_FLAG(int, shutdown_grace_seconds, 5, "How long open calls get to finish on shutdown.");
 ABSL_FLAG(int, checkpoint_trials, policy_reuse::server::RunnerOptions{}.checkpoint_trials,
           "A running job stores a checkpoint at most this many trials after the last one.");
@@ -118,7 +120,8 @@ int main(int argc, char** argv) {
   for (const auto& [name, value] :
        {std::pair{"--max_watchers_per_job", absl::GetFlag(FLAGS_max_watchers_per_job)},
         std::pair{"--max_watchers", absl::GetFlag(FLAGS_max_watchers)},
-        std::pair{"--max_goals", absl::GetFlag(FLAGS_max_goals)}}) {
+        std::pair{"--max_goals", absl::GetFlag(FLAGS_max_goals)},
+        std::pair{"--max_concurrent_imports", absl::GetFlag(FLAGS_max_concurrent_imports)}}) {
     if (value < 1) return Fail(absl::StrCat(name, " must be at least 1"));
   }
   if (absl::GetFlag(FLAGS_max_message_bytes) < 4096) {
@@ -190,6 +193,7 @@ int main(int argc, char** argv) {
   options.auth = &auth;
   options.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
   options.max_import_bytes = absl::GetFlag(FLAGS_max_import_bytes);
+  options.max_concurrent_imports = absl::GetFlag(FLAGS_max_concurrent_imports);
   options.max_watchers_per_job = absl::GetFlag(FLAGS_max_watchers_per_job);
   options.max_watchers = absl::GetFlag(FLAGS_max_watchers);
   options.job_limits.max_goals = absl::GetFlag(FLAGS_max_goals);

@@ -5,6 +5,7 @@
 #ifndef POLICY_REUSE_SERVER_POLICY_UPLOAD_H_
 #define POLICY_REUSE_SERVER_POLICY_UPLOAD_H_
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 
@@ -23,6 +24,33 @@ namespace pb = ::policyreuse::v1;
 // with room to spare, while a stream can never make the server buffer more
 // than this (plus one message).
 inline constexpr int64_t kDefaultMaxImportBytes = int64_t{64} << 20;
+
+// Default of --max_concurrent_imports: ImportPolicy streams open at once.
+// Each may buffer up to --max_import_bytes and then decode it, so this bounds
+// the memory imports can take (4 x 64 MiB x about 2.5 by default).
+inline constexpr int kDefaultMaxConcurrentImports = 4;
+
+// A place among the `limit` imports that may run at once, held for the
+// life of the object. ok() is false when all were taken (then it holds
+// none).
+class UploadSlot {
+ public:
+  UploadSlot(std::atomic<int>& open, int limit) : open_(open) {
+    ok_ = open_.fetch_add(1) < limit;
+    if (!ok_) open_.fetch_sub(1);
+  }
+  ~UploadSlot() {
+    if (ok_) open_.fetch_sub(1);
+  }
+  UploadSlot(const UploadSlot&) = delete;
+  UploadSlot& operator=(const UploadSlot&) = delete;
+
+  bool ok() const { return ok_; }
+
+ private:
+  std::atomic<int>& open_;
+  bool ok_;
+};
 
 class PolicyUpload {
  public:

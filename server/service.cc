@@ -170,6 +170,13 @@ grpc::Status PolicyReuseService::ImportPolicy(grpc::ServerContext* context,
                                               grpc::ServerReader<pb::ImportPolicyRequest>* reader,
                                               pb::Policy* response) {
   if (auto s = Admit(context); !s.ok()) return s;
+  const UploadSlot slot(open_imports_, options_.max_concurrent_imports);
+  if (!slot.ok()) {
+    return ToGrpc(absl::ResourceExhaustedError(
+        absl::StrCat("more than ", options_.max_concurrent_imports,
+                     " ImportPolicy streams at once (the server's --max_concurrent_imports); "
+                     "retry when one has ended")));
+  }
   PolicyUpload upload(options_.max_import_bytes);
   for (pb::ImportPolicyRequest message; reader->Read(&message);) {
     if (auto s = upload.Add(message); !s.ok()) return ToGrpc(s);

@@ -38,6 +38,9 @@ struct ServiceOptions {
   // The server's --max_import_bytes: the most Q table bytes one ImportPolicy
   // stream may send (each of its messages is also under max_message_bytes).
   int64_t max_import_bytes = kDefaultMaxImportBytes;
+  // The server's --max_concurrent_imports: ImportPolicy streams open at
+  // once; RESOURCE_EXHAUSTED beyond it.
+  int max_concurrent_imports = kDefaultMaxConcurrentImports;
   int max_watchers_per_job = kDefaultMaxWatchersPerJob;
   int max_watchers = kDefaultMaxWatchers;
   JobLimits job_limits;
@@ -98,6 +101,7 @@ class PolicyReuseService final : public pb::PolicyReuse::Service {
   const ServiceOptions options_;
   WatcherLimits watchers_;
   std::atomic<bool> shutting_down_{false};
+  std::atomic<int> open_imports_{0};
 };
 
 // absl::Status to grpc::Status, keeping the code and the message.

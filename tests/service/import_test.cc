@@ -2,7 +2,9 @@
 // the default limits and exports back byte for byte; the stream's rules
 // (metadata first and only there, one way of sending the table) and its
 // total limit give INVALID_ARGUMENT / RESOURCE_EXHAUSTED naming the field.
+#include <chrono>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "common/policy_codec.h"
@@ -98,7 +100,7 @@ TEST_F(ImportTest, ALargestDomainTableImportsAndExportsByteIdentical) {
 
 class ImportLimitsTest : public ServiceTest {
  protected:
-  ImportLimitsTest() : ServiceTest({"--max_import_bytes=100000"}) {}
+  ImportLimitsTest() : ServiceTest({"--max_import_bytes=100000", "--max_concurrent_imports=1"}) {}
 };
 
 TEST_F(ImportLimitsTest, TheStreamsRulesAndTotalLimitNameTheField) {
@@ -189,6 +191,40 @@ TEST_F(ImportLimitsTest, TheStreamsRulesAndTotalLimitNameTheField) {
     EXPECT_EQ(ExportBinary(*stub_, p->name()), small_binary) << p->name();
   }
   EXPECT_EQ(ExportBinary(*stub_, json.name()), EncodeQTableBinary(tiny));
+}
+
+TEST_F(ImportLimitsTest, ConcurrentStreamsAreBounded) {
+  CreateDomain(*stub_, "small", OpenMap(40, 40));
+  const std::string binary = EncodeQTableBinary(DistinctTable(1600));
+  // A first stream that stays open holds the only place.
+  grpc::ClientContext open_context;
+  pb::Policy open_response;
+  auto open = stub_->ImportPolicy(&open_context, &open_response);
+  ASSERT_TRUE(open->Write(Metadata("held", "domains/small", 5, 5)));
+  // Until its handler runs, another import may still get in; after that,
+  // every other one is refused.
+  grpc::Status busy;
+  for (int i = 0; i < 100 && busy.error_code() != grpc::StatusCode::RESOURCE_EXHAUSTED; ++i) {
+    if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    pb::Policy refused;
+    busy = ImportStream(
+        *stub_, Stream(Metadata("probe-" + std::to_string(i), "domains/small", 5, 5), binary, 8192),
+        &refused);
+  }
+  EXPECT_EQ(busy.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << busy.error_message();
+  EXPECT_NE(busy.error_message().find("--max_concurrent_imports"), std::string::npos)
+      << busy.error_message();
+  // The first one completes, and frees its place.
+  pb::ImportPolicyRequest data;
+  data.set_data(binary);
+  ASSERT_TRUE(open->Write(data));
+  open->WritesDone();
+  const grpc::Status held = open->Finish();
+  ASSERT_TRUE(held.ok()) << held.error_message();
+  pb::Policy second;
+  const grpc::Status again = ImportStream(
+      *stub_, Stream(Metadata("second", "domains/small", 5, 5), binary, 8192), &second);
+  EXPECT_TRUE(again.ok()) << again.error_message();
 }
 
 }  // namespace
