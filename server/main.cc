@@ -74,7 +74,13 @@ ABSL_FLAG(int64_t, max_job_memory_bytes, policy_reuse::server::kDefaultMaxJobMem
           "exceeds this.");
 ABSL_FLAG(std::string, tls_cert, "", "PEM certificate chain; with --tls_key, serve TLS.");
 ABSL_FLAG(std::string, tls_key, "", "PEM private key for --tls_cert.");
-ABSL_FLAG(int, max_message_bytes, 16 << 20, "Largest request or response message.");
+ABSL_FLAG(int, max_message_bytes, policy_reuse::server::kDefaultMaxMessageBytes,
+          "Largest request or response message (also each message of an ImportPolicy stream).");
+ABSL_FLAG(int64_t, max_import_bytes, policy_reuse::server::kDefaultMaxImportBytes,
+          "Most Q table bytes one ImportPolicy stream may send in all; the server buffers them "
+          "until the stream ends.");
+ABSL_FLAG(int, max_concurrent_imports, policy_reuse::server::kDefaultMaxConcurrentImports,
+          "Most ImportPolicy streams open at once (each buffers up to --max_import_bytes).");
 ABSL_FLAG(int, max_rpc_threads, 64,
           "Most threads serving the synchronous methods (all but the watches, which hold "
           "none); calls beyond them get RESOURCE_EXHAUSTED.");
@@ -122,12 +128,15 @@ int main(int argc, char** argv) {
   for (const auto& [name, value] :
        {std::pair{"--max_watchers_per_job", absl::GetFlag(FLAGS_max_watchers_per_job)},
         std::pair{"--max_watchers", absl::GetFlag(FLAGS_max_watchers)},
-        std::pair{"--max_goals", absl::GetFlag(FLAGS_max_goals)}}) {
+        std::pair{"--max_goals", absl::GetFlag(FLAGS_max_goals)},
+        std::pair{"--max_concurrent_imports", absl::GetFlag(FLAGS_max_concurrent_imports)}}) {
     if (value < 1) return Fail(absl::StrCat(name, " must be at least 1"));
   }
   if (absl::GetFlag(FLAGS_max_message_bytes) < 4096) {
     return Fail("--max_message_bytes must be at least 4096");
   }
+  if (absl::GetFlag(FLAGS_max_import_bytes) < 1)
+    return Fail("--max_import_bytes must be at least 1");
   StoreOptions store_options;
   store_options.max_readers = absl::GetFlag(FLAGS_sqlite_readers);
   if (store_options.max_readers < 1) return Fail("--sqlite_readers must be at least 1");
@@ -191,6 +200,8 @@ int main(int argc, char** argv) {
   ServiceOptions options;
   options.auth = &auth;
   options.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
+  options.max_import_bytes = absl::GetFlag(FLAGS_max_import_bytes);
+  options.max_concurrent_imports = absl::GetFlag(FLAGS_max_concurrent_imports);
   options.max_watchers_per_job = absl::GetFlag(FLAGS_max_watchers_per_job);
   options.max_watchers = absl::GetFlag(FLAGS_max_watchers);
   options.job_limits.max_goals = absl::GetFlag(FLAGS_max_goals);

@@ -137,7 +137,7 @@ run "submit idempotent" 0 submit-task --domain office --goal 3,3 --from-scratch 
 if [[ $OUT == "$JOB" ]]; then pass; else fail "request id: $OUT != $JOB"; fi
 run "submit json" 0 -o json submit-task --domain office --goal 3,3 --from-scratch \
   --total-trials 100 --skip-library
-has "submit json" "$OUT" '"state": "QUEUED"'
+has "submit json" "$OUT" '"state": "JOB_STATE_QUEUED"'
 
 # --- watch -------------------------------------------------------------------
 run "watch plain" 0 watch "$JOB"
@@ -153,7 +153,7 @@ if [[ $(wc -l <<<"$OUT") -eq 2 ]] && grep -q "\"sequence\":\"$((LAST - 1))\"" <<
 else
   fail "watch --after: $OUT"
 fi
-has "watch after ends with state" "$(tail -1 <<<"$OUT")" '"stateChange":{"state":"SUCCEEDED"'
+has "watch after ends with state" "$(tail -1 <<<"$OUT")" '"stateChange":{"state":"JOB_STATE_SUCCEEDED"'
 run "watch missing" 15 watch jobs/999999
 has "not found" "$ERR" "prclient: NOT_FOUND: "
 
@@ -218,6 +218,22 @@ run "import duplicate id" 16 policies import --domain office --goal 12,15 \
 run "import wrong size" 13 policies import --domain office --goal 1,1 \
   --file <(printf '{"format":"policy-reuse/q-table","version":1,"q":[[0,0,0,0]]}')
 run "policies get missing" 15 policies get nope
+# The largest domain's table, 32 MiB (twice the server's default message
+# limit), streams in and exports back byte for byte.
+/usr/bin/python3 - "$WORK" <<'PY'
+import array, struct, sys, zlib
+n, work = 1024, sys.argv[1]
+rows = ["#" * n] + ["#" + "." * (n - 2) + "#"] * (n - 2) + ["#" * n]
+open(work + "/huge.map", "w").write("\n".join(rows) + "\n")
+body = b"PRQT" + struct.pack("<III", 1, n * n, 4) + array.array("d", (i * 1e-7 for i in range(n * n * 4))).tobytes()
+open(work + "/huge.bin", "wb").write(body + struct.pack("<I", zlib.crc32(body)))
+PY
+run "domains create huge" 0 domains create huge --map-file "$WORK/huge.map"
+run "import huge" 0 policies import --domain huge --goal 5,5 --file "$WORK/huge.bin" \
+  --policy-id huge-p
+run "export huge" 0 policies export huge-p --out "$WORK/huge-again.bin"
+if cmp -s "$WORK/huge.bin" "$WORK/huge-again.bin"; then pass; else fail "huge round trip differs"; fi
+rm -f "$WORK/huge.bin" "$WORK/huge-again.bin"
 
 # --- a watch that outlives the server ------------------------------------------
 # The job is long enough to be running through the restart, and is
@@ -272,7 +288,7 @@ if sed -n 's/^{"job":"[^"]*","sequence":"\([0-9]*\)".*/\1/p' "$WORK/restart.out"
 else
   fail "watch across restart: events missing or repeated"
 fi
-has "restart ends" "$(tail -1 "$WORK/restart.out")" '"stateChange":{"state":"CANCELLED"'
+has "restart ends" "$(tail -1 "$WORK/restart.out")" '"stateChange":{"state":"JOB_STATE_CANCELLED"'
 
 stop_server
 echo "client_e2e: $PASSED passed, $FAILED failed"

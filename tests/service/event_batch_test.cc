@@ -36,7 +36,7 @@ Made MakeTrials(int n, int switch_at) {
   const absl::Time t0 = absl::FromUnixMicros(1700000000123456);
   for (int i = 1; i <= n; ++i) {
     EventBatch::Trial t;
-    t.phase = i <= switch_at ? pb::SELECTION : pb::REUSE;
+    t.phase = i <= switch_at ? pb::PHASE_SELECTION : pb::PHASE_REUSE;
     t.candidate_policy = i <= switch_at ? "policies/pi1" : "";
     t.trial = i;
     t.phase_trial = i <= switch_at ? i : i - switch_at;
@@ -74,7 +74,7 @@ TEST(EventBatchTest, ExpandsToOneFullEventPerSequenceNumber) {
     ++trial;
     const pb::TrialEvent& t = e.trial();
     EXPECT_EQ(t.trial(), trial);
-    EXPECT_EQ(t.phase(), trial <= 400 ? pb::SELECTION : pb::REUSE);
+    EXPECT_EQ(t.phase(), trial <= 400 ? pb::PHASE_SELECTION : pb::PHASE_REUSE);
     EXPECT_EQ(t.candidate_policy(), trial <= 400 ? "policies/pi1" : "");
     EXPECT_EQ(t.phase_trial(), trial <= 400 ? trial : trial - 400);
     EXPECT_EQ(t.total_trials(), 1000);
@@ -132,7 +132,7 @@ TEST(EventBatchTest, CopiesAndMovesAreIndependent) {
   const std::string before = m.batch.Encode();
   EventBatch copy = m.batch;
   EventBatch::Trial next;
-  next.phase = pb::SELECTION;
+  next.phase = pb::PHASE_SELECTION;
   next.candidate_policy = "policies/pi1";
   next.trial = 101;
   next.phase_trial = 101;

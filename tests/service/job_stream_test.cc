@@ -19,7 +19,7 @@ std::shared_ptr<const EventBatch> Batch(int64_t first, int64_t last) {
   auto batch = std::make_shared<EventBatch>(first);
   for (int64_t s = first; s <= last; ++s) {
     EventBatch::Trial t;
-    t.phase = pb::SCRATCH;
+    t.phase = pb::PHASE_SCRATCH;
     t.trial = static_cast<int32_t>(s);
     t.phase_trial = static_cast<int32_t>(s);
     t.total_trials = 1000000;

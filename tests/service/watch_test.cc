@@ -29,7 +29,7 @@ TEST_F(WatchTest, ResumesMidStreamWithNoGapOrDuplicate) {
   ASSERT_TRUE(rest.status.ok()) << rest.status.error_message();
   ExpectGapless(rest.events, last_seen);
   EXPECT_EQ(CountTrialEvents(first.events) + CountTrialEvents(rest.events), 20000);
-  EXPECT_EQ(rest.events.back().state_change().state(), pb::SUCCEEDED);
+  EXPECT_EQ(rest.events.back().state_change().state(), pb::JOB_STATE_SUCCEEDED);
 
   // After the end, a watch replays from the store: the same events.
   const WatchResult replay = Watch(*stub_, job.name(), 0);
@@ -78,7 +78,7 @@ TEST_F(WatchTest, SlowWatcherDoesNotHoldTheJobBack) {
   auto reader = stub_->WatchJob(&context, request);
   pb::JobEvent event;
   ASSERT_TRUE(reader->Read(&event));
-  WaitForState(*stub_, job.name(), pb::SUCCEEDED);
+  WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
   // The stalled watcher still gets every event, in order, from the store.
   std::vector<pb::JobEvent> events = {event};
   while (reader->Read(&event)) events.push_back(event);
@@ -169,7 +169,7 @@ TEST_F(WatchTest, StalledWatchersDoNotHoldTheJobOrItsEvents) {
   pb::WatchJobBatchesResponse response;
   ASSERT_TRUE(batches->Read(&response));
   // Neither reads while the job runs.
-  WaitForState(*stub_, job.name(), pb::SUCCEEDED);
+  WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
   const int64_t rss_grew = RssBytes(server_.pid()) - rss_before;
   EXPECT_LT(rss_grew, int64_t{24} << 20) << "the server grew by " << (rss_grew >> 20) << " MiB";
 
