@@ -31,10 +31,11 @@ constexpr int64_t kFirstRunEvent = 3;
 // publishes each batch once committed.
 class EventSink {
  public:
-  EventSink(Store& store, JobStream& stream, pb::Job& job, JobLease lease, int64_t next,
-            int64_t stored, const RunnerOptions& options)
+  EventSink(Store& store, StreamRegistry& streams, std::shared_ptr<JobStream> stream, pb::Job& job,
+            JobLease lease, int64_t next, int64_t stored, const RunnerOptions& options)
       : store_(store),
-        stream_(stream),
+        streams_(streams),
+        stream_(std::move(stream)),
         job_(job),
         lease_(std::move(lease)),
         stored_(stored),
@@ -111,12 +112,13 @@ class EventSink {
   void Publish() {
     if (pending_.empty()) return;
     stored_ = pending_.last_sequence();
-    stream_.Publish(std::make_shared<const EventBatch>(std::move(pending_)));
+    streams_.PublishLater(stream_, std::make_shared<const EventBatch>(std::move(pending_)));
     pending_ = EventBatch(stored_ + 1, options_.event_batch);
   }
 
   Store& store_;
-  JobStream& stream_;
+  StreamRegistry& streams_;
+  const std::shared_ptr<JobStream> stream_;
   pb::Job& job_;
   const JobLease lease_;
   int64_t stored_;  // Last sequence in the store.
@@ -379,7 +381,7 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
   std::shared_ptr<JobStream> stream = streams.Open(*id, job.name(), claimed.last_sequence);
   // Tells watchers of the queued job that the claim's event is stored.
   stream->Advance(claimed.last_sequence);
-  EventSink sink(store, *stream, job, claimed.lease,
+  EventSink sink(store, streams, stream, job, claimed.lease,
                  resume ? resume->stored.sequence() + 1 : kFirstRunEvent, claimed.last_sequence,
                  options);
 
@@ -490,7 +492,7 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
   }
   // A job left RUNNING (shutdown, a stale run) keeps its watchers until the
   // server ends their calls.
-  if (ended) stream->Finish(job.last_sequence());
+  if (ended) streams.FinishLater(stream, job.last_sequence());
   streams.Remove(*id, stream.get());
 }
 

@@ -107,6 +107,52 @@ void JobStream::CancelWait(uint64_t token) {
   wakers_.erase(it);
 }
 
+StreamRegistry::StreamRegistry() : delivery_thread_([this] { DeliveryLoop(); }) {}
+
+StreamRegistry::~StreamRegistry() {
+  {
+    absl::MutexLock lock(&delivery_mu_);
+    stopping_ = true;
+  }
+  delivery_thread_.join();
+}
+
+void StreamRegistry::Deliver(Delivery delivery) {
+  absl::MutexLock lock(&delivery_mu_);
+  deliveries_.push_back(std::move(delivery));
+}
+
+void StreamRegistry::PublishLater(std::shared_ptr<JobStream> stream,
+                                  std::shared_ptr<const EventBatch> batch) {
+  Deliver({std::move(stream), std::move(batch), 0});
+}
+
+void StreamRegistry::FinishLater(std::shared_ptr<JobStream> stream, int64_t stored_last) {
+  Deliver({std::move(stream), nullptr, stored_last});
+}
+
+void StreamRegistry::DeliveryLoop() {
+  for (;;) {
+    std::deque<Delivery> batch;
+    {
+      absl::MutexLock lock(&delivery_mu_);
+      const auto ready = [this]() ABSL_SHARED_LOCKS_REQUIRED(delivery_mu_) {
+        return stopping_ || !deliveries_.empty();
+      };
+      delivery_mu_.Await(absl::Condition(&ready));
+      if (deliveries_.empty()) return;  // Stopping, and nothing left.
+      batch.swap(deliveries_);
+    }
+    for (Delivery& d : batch) {
+      if (d.batch != nullptr) {
+        d.stream->Publish(std::move(d.batch));
+      } else {
+        d.stream->Finish(d.stored_last);
+      }
+    }
+  }
+}
+
 std::shared_ptr<JobStream> StreamRegistry::Open(int64_t job_id, const std::string& job_name,
                                                 int64_t stored_last) {
   absl::MutexLock lock(&mu_);

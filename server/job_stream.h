@@ -22,6 +22,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "absl/base/thread_annotations.h"
@@ -101,9 +102,25 @@ class JobStream {
 // that is queued: its watchers wait on it, costing nothing, until the job
 // starts or ends. Whoever ends a job Finishes and Removes its stream.
 //
+// A job hands its batches over with PublishLater and FinishLater, which
+// only queue them: a thread of the registry's own publishes them in order.
+// So the job never waits on a lock that a watcher holds; the threads that
+// serve watchers run at a lower priority (thread_priority.h), and a job
+// that waited on one of them would run at their pace.
+//
 // Thread-safety: every method may be called from any thread.
 class StreamRegistry {
  public:
+  StreamRegistry();
+  ~StreamRegistry();  // Publishes what is queued, then stops its thread.
+  StreamRegistry(const StreamRegistry&) = delete;
+  StreamRegistry& operator=(const StreamRegistry&) = delete;
+
+  // stream->Publish(batch), soon, in the order of these calls.
+  void PublishLater(std::shared_ptr<JobStream> stream, std::shared_ptr<const EventBatch> batch);
+  // stream->Finish(stored_last), after what was queued before it.
+  void FinishLater(std::shared_ptr<JobStream> stream, int64_t stored_last);
+
   // The job's stream, created if there is none. `stored_last` (the job's
   // last stored event) is used only when creating it.
   std::shared_ptr<JobStream> Open(int64_t job_id, const std::string& job_name, int64_t stored_last);
@@ -118,8 +135,22 @@ class StreamRegistry {
   void WakeAll();
 
  private:
+  struct Delivery {
+    std::shared_ptr<JobStream> stream;
+    std::shared_ptr<const EventBatch> batch;  // Null: Finish(stored_last).
+    int64_t stored_last = 0;
+  };
+  void Deliver(Delivery delivery);
+  void DeliveryLoop();
+
   mutable absl::Mutex mu_;
   std::map<int64_t, std::shared_ptr<JobStream>> streams_ ABSL_GUARDED_BY(mu_);
+
+  // Shared by the jobs and the delivery thread only, never by a watcher.
+  absl::Mutex delivery_mu_;
+  std::deque<Delivery> deliveries_ ABSL_GUARDED_BY(delivery_mu_);
+  bool stopping_ ABSL_GUARDED_BY(delivery_mu_) = false;
+  std::thread delivery_thread_;
 };
 
 }  // namespace policy_reuse::server

@@ -982,12 +982,16 @@ int ScenarioIdle(const Config& config) {
   }
   auto control = server.NewStub();
   pb::JobSpec hog = OmegaSpec(2);
-  hog.mutable_total_trials()->set_value(100000000);
+  // Runs for minutes: gamma 0 learns nothing, so trials wander for H steps.
+  hog.mutable_total_trials()->set_value(1000000);
+  hog.mutable_gamma()->set_value(0);
+  hog.mutable_horizon()->set_value(1000);
   hog.set_skip_library(true);
   auto running = Submit(*control, hog);
   auto queued = Submit(*control, hog);
   if (!running.ok() || !queued.ok()) {
-    std::printf("cannot submit\n");
+    std::printf("cannot submit: %s\n",
+                std::string((running.ok() ? queued : running).status().message()).c_str());
     return 1;
   }
   absl::SleepFor(absl::Milliseconds(500));
