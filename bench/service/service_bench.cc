@@ -1025,7 +1025,7 @@ int ScenarioIdle(const Config& config) {
   const CpuUse idle = CpuBetween(before, SampleCpu(server.pid()));
   // The server's CPU less its busy worker's: what the waiting watchers cost.
   const auto threads1 = policy_reuse::bench::SampleThreads(server.pid());
-  const auto worker = policy_reuse::bench::BusiestThread(threads0, threads1, "");
+  const auto worker = policy_reuse::bench::BusiestThread(threads0, threads1, "prserver");
   const double worker_cpu = worker ? worker->on_cpu : 0;
   pb::CancelJobRequest cancel;
   cancel.set_name(queued->name());
