@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "common/policy_codec.h"
 #include "gmock/gmock.h"
@@ -198,6 +199,17 @@ TEST(StoreMigrationTest, QueuedJobsOfASchemaOneDatabaseGetAFreeReservedPolicyId)
   job.mutable_spec()->add_candidate_policies("policies/job-1");
   pb::Policy policy;
   policy.set_name("policies/job-1");
+  std::vector<pb::JobEvent> old_events(2);
+  old_events[0].set_job("jobs/1");
+  old_events[0].set_sequence(1);
+  old_events[0].mutable_state_change()->set_state(pb::JOB_STATE_QUEUED);
+  old_events[0].mutable_time()->set_seconds(1700000000);
+  old_events[1].set_job("jobs/1");
+  old_events[1].set_sequence(2);
+  old_events[1].mutable_trial()->set_trial(1);
+  old_events[1].mutable_trial()->set_gain(0.25);
+  old_events[1].mutable_trial()->set_average_gain(0.25);
+  old_events[1].mutable_time()->set_seconds(1700000001);
   {
     sqlite3* db = nullptr;
     ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
@@ -229,11 +241,33 @@ TEST(StoreMigrationTest, QueuedJobsOfASchemaOneDatabaseGetAFreeReservedPolicyId)
     sqlite3_bind_blob(stmt, 1, data.data(), static_cast<int>(data.size()), SQLITE_TRANSIENT);
     ASSERT_EQ(sqlite3_step(stmt), SQLITE_DONE);
     sqlite3_finalize(stmt);
+    // Its events, a row each as schema 1 and 2 stored them.
+    for (const pb::JobEvent& e : old_events) {
+      sqlite3_prepare_v2(db, "INSERT INTO job_events(job_id, seq, data) VALUES(1, ?, ?)", -1, &stmt,
+                         nullptr);
+      const std::string bytes = e.SerializeAsString();
+      sqlite3_bind_int64(stmt, 1, e.sequence());
+      sqlite3_bind_blob(stmt, 2, bytes.data(), static_cast<int>(bytes.size()), SQLITE_TRANSIENT);
+      ASSERT_EQ(sqlite3_step(stmt), SQLITE_DONE);
+      sqlite3_finalize(stmt);
+    }
     sqlite3_close(db);
   }
   {
     auto store = Store::Open(path);
     ASSERT_TRUE(store.ok()) << store.status();
+    // Schema 3 keeps the old rows, one event each, readable as before.
+    auto events = (*store)->ReadEvents(1, 0, 10);
+    ASSERT_TRUE(events.ok()) << events.status();
+    ASSERT_EQ(events->size(), old_events.size());
+    for (size_t i = 0; i < old_events.size(); ++i) {
+      EXPECT_EQ((*events)[i].SerializeAsString(), old_events[i].SerializeAsString()) << i;
+    }
+    auto tail = (*store)->ReadEvents(1, 1, 10);
+    ASSERT_TRUE(tail.ok());
+    ASSERT_EQ(tail->size(), 1u);
+    EXPECT_EQ((*tail)[0].trial().trial(), 1);
+    EXPECT_EQ((*store)->LastSequence(1).value_or(0), 2);
     auto migrated = (*store)->GetJob(1);
     ASSERT_TRUE(migrated.ok());
     EXPECT_EQ(migrated->spec().policy_id(), "job-1-1");
