@@ -133,6 +133,18 @@ TEST_F(WatchTest, BatchesCarryTheSameEventsAsOneEventPerMessage) {
   EXPECT_EQ(tail.events.size(), live.events.size() - 12345);
 }
 
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kAddressSanitizer = true;
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+
 int64_t RssBytes(pid_t pid) {
   std::ifstream status("/proc/" + std::to_string(pid) + "/status");
   std::string key;
@@ -171,7 +183,11 @@ TEST_F(WatchTest, StalledWatchersDoNotHoldTheJobOrItsEvents) {
   // Neither reads while the job runs.
   WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
   const int64_t rss_grew = RssBytes(server_.pid()) - rss_before;
-  EXPECT_LT(rss_grew, int64_t{24} << 20) << "the server grew by " << (rss_grew >> 20) << " MiB";
+  // Under AddressSanitizer (which builds the server too) freed memory stays
+  // resident in its quarantine, so the server's size says nothing there.
+  if (!kAddressSanitizer) {
+    EXPECT_LT(rss_grew, int64_t{24} << 20) << "the server grew by " << (rss_grew >> 20) << " MiB";
+  }
 
   std::vector<pb::JobEvent> all = {event};
   while (one->Read(&event)) all.push_back(event);
