@@ -59,9 +59,8 @@ class EventSink {
   // Numbers an event of the job's end: after every stored and pending one,
   // so the terminal event is always the last, even in a run cancelled before
   // it caught up with its stored events.
+  // (Its number is its place: the batch numbers what it appends.)
   void EmitFinal(pb::JobEvent event) {
-    event.set_job(job_.name());
-    event.set_sequence(pending_.last_sequence() + 1 + static_cast<int64_t>(final_.size()));
     *event.mutable_time() = Now();
     final_.push_back(std::move(event));
   }

@@ -125,7 +125,6 @@ class Watch final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
       if (!job.ok()) {
         init_error_ = FromAbsl(job.status());
       } else {
-        job_name_ = job->name();
         stream_ = std::move(stream);
       }
       ready_ = true;
@@ -294,7 +293,6 @@ class Watch final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   absl::Mutex mu_;
   bool ready_ ABSL_GUARDED_BY(mu_) = false;
   grpc::Status init_error_ ABSL_GUARDED_BY(mu_);
-  std::string job_name_ ABSL_GUARDED_BY(mu_);
   // Null once the job has ended (or had, when the watch began): the rest
   // is read from the store.
   std::shared_ptr<JobStream> stream_ ABSL_GUARDED_BY(mu_);
