@@ -33,10 +33,13 @@ add_library(pr_server
   health_service.cc
   idle_streams.cc
   job_runner.cc
+  jobs.cc
   job_stream.cc
+  library.cc
   log.cc
   names.cc
   parse_error_interceptor.cc
+  policy_message.cc
   policy_upload.cc
   quote.cc
   reflection_service.cc

@@ -16,6 +16,7 @@
 #include "server/job_checkpoint.pb.h"
 #include "server/log.h"
 #include "server/names.h"
+#include "server/policy_message.h"
 #include "server/validation.h"
 
 namespace policy_reuse::server {
@@ -330,31 +331,6 @@ absl::StatusOr<JobInputs> LoadInputs(Store& store, const pb::JobSpec& spec) {
   return inputs;
 }
 
-// The library entry for the table a job learned (the store adds its
-// checksum).
-pb::Policy LearnedPolicy(const pb::Job& job, const GreedyTest& test, const QTable& learned) {
-  const pb::JobSpec& spec = job.spec();
-  pb::Policy policy;
-  policy.set_name(PolicyName(spec.policy_id()));
-  policy.set_domain(spec.domain());
-  *policy.mutable_task() = spec.task();
-  policy.set_display_name(spec.policy_display_name());
-  *policy.mutable_labels() = spec.policy_labels();
-  pb::Provenance* p = policy.mutable_provenance();
-  p->set_job(job.name());
-  p->set_seed(spec.seed().value());
-  pb::LearningParameters* lp = p->mutable_parameters();
-  lp->set_alpha(spec.alpha().value());
-  lp->set_gamma(spec.gamma().value());
-  lp->set_horizon(spec.horizon().value());
-  lp->set_psi(spec.psi().value());
-  lp->set_upsilon(spec.upsilon().value());
-  policy.set_measured_gain(test.mean_gain);
-  policy.set_num_states(learned.num_states());
-  *policy.mutable_create_time() = Now();
-  return policy;
-}
-
 }  // namespace
 
 void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, JobControl& control,
@@ -483,7 +459,9 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
         end(pb::JOB_STATE_SUCCEEDED, absl::OkStatus(), nullptr, nullptr);
       } else {
         const std::string q_binary = EncodeQTableBinary(result->learned);
-        const pb::Policy policy = LearnedPolicy(job, test, result->learned);
+        pb::Policy policy =
+            NewPolicyMessage(DescribeLearned(spec), result->learned, q_binary, test.mean_gain);
+        *policy.mutable_provenance() = ProvenanceOf(job);
         r->set_learned_policy(policy.name());
         end(pb::JOB_STATE_SUCCEEDED, absl::OkStatus(), &policy, &q_binary);
       }

@@ -199,13 +199,15 @@ int main(int argc, char** argv) {
   if (auto s = scheduler.Start(); !s.ok()) return Fail(std::string(s.message()));
   ServiceOptions options;
   options.auth = &auth;
-  options.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
-  options.max_import_bytes = absl::GetFlag(FLAGS_max_import_bytes);
-  options.max_concurrent_imports = absl::GetFlag(FLAGS_max_concurrent_imports);
+  options.library.max_message_bytes = absl::GetFlag(FLAGS_max_message_bytes);
+  options.library.max_import_bytes = absl::GetFlag(FLAGS_max_import_bytes);
+  options.library.max_concurrent_imports = absl::GetFlag(FLAGS_max_concurrent_imports);
+  options.library.max_goals = absl::GetFlag(FLAGS_max_goals);
+  options.jobs.max_message_bytes = options.library.max_message_bytes;
+  options.jobs.limits.max_goals = options.library.max_goals;
+  options.jobs.limits.max_job_memory_bytes = absl::GetFlag(FLAGS_max_job_memory_bytes);
   options.max_watchers_per_job = absl::GetFlag(FLAGS_max_watchers_per_job);
   options.max_watchers = absl::GetFlag(FLAGS_max_watchers);
-  options.job_limits.max_goals = absl::GetFlag(FLAGS_max_goals);
-  options.job_limits.max_job_memory_bytes = absl::GetFlag(FLAGS_max_job_memory_bytes);
   options.stream_threads = absl::GetFlag(FLAGS_stream_threads);
   options.stream_nice = absl::GetFlag(FLAGS_stream_nice);
   if (options.stream_nice < 0 || options.stream_nice > 19)

@@ -85,6 +85,10 @@ std::string EncodePageToken(absl::string_view list, absl::string_view filter,
       absl::StrCat(kTokenVersion, ":", list, ":", absl::Hex(Fnv1a(filter)), ":", key));
 }
 
+std::string IdOfName(absl::string_view name) {
+  return std::string(name.substr(name.find('/') + 1));
+}
+
 absl::StatusOr<std::string> DecodePageToken(absl::string_view list, absl::string_view filter,
                                             absl::string_view token) {
   if (token.empty()) return std::string();

@@ -23,6 +23,9 @@ absl::StatusOr<int64_t> ParseJobName(absl::string_view field, absl::string_view 
 std::string DomainName(absl::string_view id);
 std::string PolicyName(absl::string_view id);
 std::string JobName(int64_t id);
+// The {id} of a well-formed name of any collection ("jobs/7" -> "7"): the
+// key the store orders a list by.
+std::string IdOfName(absl::string_view name);
 
 // Opaque page tokens wrapping the last key of the previous page, bound to
 // the list ("domains", "policies", "jobs") and to a canonical text of its

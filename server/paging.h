@@ -15,11 +15,26 @@
 #include <algorithm>
 #include <cstddef>
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "server/names.h"
 #include "server/store.h"
 
 namespace policy_reuse::server {
+
+// The largest list page the server sends by default: what grpcurl and most
+// gRPC clients accept (4 MiB), less room for the message's framing.
+inline constexpr size_t kDefaultPageBudgetBytes = (size_t{4} << 20) - (size_t{64} << 10);
+
+// Bytes a list page may hold under the server's --max_message_bytes: room
+// for the response's other fields and framing is half the limit, at most
+// 64 KiB; and never more than kDefaultPageBudgetBytes.
+inline size_t PageBudgetBytes(int max_message_bytes) {
+  const size_t limit = static_cast<size_t>(std::max(max_message_bytes, 1));
+  return std::min(kDefaultPageBudgetBytes, limit - std::min(limit / 2, size_t{64} << 10));
+}
 
 // `fetch(n, after)` reads a store page of at most n items after key
 // `after`; `key_of(item)` is an item's key (the store orders by it).
@@ -47,6 +62,31 @@ absl::StatusOr<Page<T>> FetchBoundedPage(int page_size, std::string after, size_
     after = part->next_key;
   }
   return page;
+}
+
+// A page as a List response carries it.
+template <typename T>
+struct ListPage {
+  std::vector<T> items;
+  std::string next_page_token;  // Empty on the last page.
+};
+
+// One List request: checks `page_size` and `page_token` (INVALID_ARGUMENT
+// naming them; a token is bound to `list` and to the canonical text of its
+// `filter`), reads the page with FetchBoundedPage and makes the next token.
+template <typename T, typename Fetch, typename KeyOf>
+absl::StatusOr<ListPage<T>> ReadListPage(absl::string_view list, absl::string_view filter,
+                                         int page_size, absl::string_view page_token,
+                                         size_t budget_bytes, int chunk, Fetch fetch,
+                                         KeyOf key_of) {
+  absl::StatusOr<int> size = PageSize(page_size);
+  if (!size.ok()) return size.status();
+  absl::StatusOr<std::string> after = DecodePageToken(list, filter, page_token);
+  if (!after.ok()) return after.status();
+  absl::StatusOr<Page<T>> page =
+      FetchBoundedPage<T>(*size, *std::move(after), budget_bytes, chunk, fetch, key_of);
+  if (!page.ok()) return page.status();
+  return ListPage<T>{std::move(page->items), EncodePageToken(list, filter, page->next_key)};
 }
 
 }  // namespace policy_reuse::server

@@ -1,5 +1,7 @@
-// The gRPC face of the service: request validation, status mapping and
-// streaming, over the store and the scheduler.
+// The gRPC face of the service: admission (auth, shutdown), status mapping
+// and the streams' plumbing. Each handler calls one function of the module
+// that owns the operation (library.h for domains and policies, jobs.h for
+// jobs, watch_reactor.h for watches) and maps its status with ToGrpc.
 #ifndef POLICY_REUSE_SERVER_SERVICE_H_
 #define POLICY_REUSE_SERVER_SERVICE_H_
 
@@ -10,42 +12,23 @@
 #include "server/auth.h"
 #include "server/executor.h"
 #include "server/job_stream.h"
-#include "server/policy_upload.h"
+#include "server/jobs.h"
+#include "server/library.h"
 #include "server/scheduler.h"
 #include "server/store.h"
-#include "server/validation.h"
 #include "server/watch_reactor.h"
 #include "server/watcher_limits.h"
 
 namespace policy_reuse::server {
 
-// The largest list page the server sends by default: what grpcurl and most
-// gRPC clients accept (4 MiB), less room for the message's framing.
-inline constexpr size_t kDefaultPageBudgetBytes = (size_t{4} << 20) - (size_t{64} << 10);
-
-// Default of --max_message_bytes, the largest message in or out.
-inline constexpr int kDefaultMaxMessageBytes = 16 << 20;
-
 struct ServiceOptions {
   // When set and enabled, every call must carry a valid bearer token. Not
   // owned; must outlive the service.
   const Authenticator* auth = nullptr;
-  // GetPolicy refuses the FULL view above this many Q values (use
-  // ExportPolicy, which streams).
-  int max_inline_values = 262144;
-  // The server's --max_message_bytes. ExportPolicy's chunks and list pages
-  // stay below it (and pages below kDefaultPageBudgetBytes too, so that a
-  // client with gRPC's default 4 MiB limit can read them).
-  int max_message_bytes = kDefaultMaxMessageBytes;
-  // The server's --max_import_bytes: the most Q table bytes one ImportPolicy
-  // stream may send (each of its messages is also under max_message_bytes).
-  int64_t max_import_bytes = kDefaultMaxImportBytes;
-  // The server's --max_concurrent_imports: ImportPolicy streams open at
-  // once; RESOURCE_EXHAUSTED beyond it.
-  int max_concurrent_imports = kDefaultMaxConcurrentImports;
+  LibraryOptions library;
+  JobsOptions jobs;
   int max_watchers_per_job = kDefaultMaxWatchersPerJob;
   int max_watchers = kDefaultMaxWatchers;
-  JobLimits job_limits;
   // Threads that read events back from the store for watchers.
   int stream_threads = 2;
   // Their nice value, and that of gRPC's threads as they serve watchers.
@@ -61,12 +44,12 @@ class PolicyReuseService final : public PolicyReuseServiceBase {
  public:
   PolicyReuseService(Store& store, Scheduler& scheduler, StreamRegistry& streams,
                      ServiceOptions options)
-      : store_(store),
-        scheduler_(scheduler),
-        streams_(streams),
+      : streams_(streams),
         options_(std::move(options)),
+        library_(store, options_.library),
+        jobs_(store, scheduler, options_.jobs),
         watchers_(options_.max_watchers_per_job, options_.max_watchers),
-        watch_context_{store_, streams_, executor_, shutting_down_, options_.stream_nice},
+        watch_context_{store, streams_, executor_, shutting_down_, options_.stream_nice},
         executor_(options_.stream_threads) {}
 
   // Open WatchJob streams end with UNAVAILABLE (telling the client where to
@@ -111,16 +94,13 @@ class PolicyReuseService final : public PolicyReuseServiceBase {
   grpc::ServerWriteReactor<grpc::ByteBuffer>* Watch(grpc::CallbackServerContext* context,
                                                     const grpc::ByteBuffer* request,
                                                     WatchForm form);
-  // Bytes a list page may hold.
-  size_t PageBudget() const;
 
-  Store& store_;
-  Scheduler& scheduler_;
   StreamRegistry& streams_;
   const ServiceOptions options_;
+  Library library_;
+  Jobs jobs_;
   WatcherLimits watchers_;
   std::atomic<bool> shutting_down_{false};
-  std::atomic<int> open_imports_{0};
   WatchContext watch_context_;
   Executor executor_;  // Last: its tasks use the members above until it joins.
 };

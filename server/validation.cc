@@ -25,8 +25,12 @@ absl::Status CheckRange(absl::string_view field, double value, double lo, double
   return absl::OkStatus();
 }
 
-// K = K_s + K_r from any two of them (or fewer, with the paper's defaults).
+// K = K_s + K_r from any two of them (or fewer, with the paper's defaults:
+// the core's K_s and K_r).
 absl::Status ResolveTrials(pb::JobSpec& spec, int num_candidates) {
+  const PolicyReuseConfig defaults;
+  const int64_t default_ks = defaults.selection_trials;
+  const int64_t default_k = defaults.selection_trials + defaults.reuse_trials;
   for (const auto& [field, has, value] :
        {std::tuple{"spec.total_trials", spec.has_total_trials(), spec.total_trials().value()},
         std::tuple{"spec.selection_trials", spec.has_selection_trials(),
@@ -40,9 +44,9 @@ absl::Status ResolveTrials(pb::JobSpec& spec, int num_candidates) {
     if (spec.has_selection_trials() && spec.selection_trials().value() != 0) {
       return Invalid("spec.selection_trials", "must be 0 or unset when spec.from_scratch is set");
     }
-    const int k = spec.has_total_trials()
-                      ? spec.total_trials().value()
-                      : (spec.has_reuse_trials() ? spec.reuse_trials().value() : 2000);
+    const int k = spec.has_total_trials() ? spec.total_trials().value()
+                                          : (spec.has_reuse_trials() ? spec.reuse_trials().value()
+                                                                     : static_cast<int>(default_k));
     if (spec.has_reuse_trials() && spec.reuse_trials().value() != k) {
       return Invalid("spec.reuse_trials",
                      "must equal spec.total_trials when learning from scratch");
@@ -67,16 +71,16 @@ absl::Status ResolveTrials(pb::JobSpec& spec, int num_candidates) {
     } else if (has_s && has_r) {
       k = ks + kr;
     } else if (has_k) {
-      ks = std::min<int64_t>(100, k);
+      ks = std::min(default_ks, k);
       kr = k - ks;
     } else if (has_s) {
-      k = 2000;
+      k = default_k;
       kr = k - ks;
     } else if (has_r) {
-      ks = 100;
+      ks = default_ks;
       k = ks + kr;
     } else {
-      k = 2000, ks = 100, kr = 1900;
+      k = default_k, ks = default_ks, kr = k - ks;
     }
     if (ks < 0 || kr < 0) {
       return Invalid("spec.selection_trials",
@@ -235,11 +239,13 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
         " MiB (prserver --max_job_memory_bytes): name fewer spec.candidate_policies"));
   }
 
-  if (!spec.has_alpha()) spec.mutable_alpha()->set_value(0.05);
-  if (!spec.has_gamma()) spec.mutable_gamma()->set_value(0.95);
-  if (!spec.has_horizon()) spec.mutable_horizon()->set_value(100);
-  if (!spec.has_psi()) spec.mutable_psi()->set_value(1.0);
-  if (!spec.has_upsilon()) spec.mutable_upsilon()->set_value(0.95);
+  // The paper's values, from the core's own defaults.
+  const PolicyReuseConfig defaults;
+  if (!spec.has_alpha()) spec.mutable_alpha()->set_value(defaults.learning.alpha);
+  if (!spec.has_gamma()) spec.mutable_gamma()->set_value(defaults.learning.gamma);
+  if (!spec.has_horizon()) spec.mutable_horizon()->set_value(defaults.learning.horizon);
+  if (!spec.has_psi()) spec.mutable_psi()->set_value(defaults.psi);
+  if (!spec.has_upsilon()) spec.mutable_upsilon()->set_value(defaults.upsilon);
   if (auto s = CheckRange("spec.alpha", spec.alpha().value(), 0, 1, /*lo_open=*/true); !s.ok())
     return s;
   if (auto s = CheckRange("spec.gamma", spec.gamma().value(), 0, 1); !s.ok()) return s;
