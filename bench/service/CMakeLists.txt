@@ -3,11 +3,11 @@
 # to end)".
 add_executable(pr_bench_service
   bench_report.cc
-  bench_server.cc
+  process_stats.cc
   service_bench.cc
 )
 target_include_directories(pr_bench_service PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(pr_bench_service PRIVATE pr_core pr_proto absl::flags absl::flags_parse
+target_link_libraries(pr_bench_service PRIVATE pr_core pr_proto pr_test_support absl::flags absl::flags_parse
                                                absl::flags_usage absl::str_format absl::time)
 target_compile_definitions(pr_bench_service PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>")
 add_dependencies(pr_bench_service prserver)

@@ -41,7 +41,7 @@
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
 #include "bench/service/bench_report.h"
-#include "bench/service/bench_server.h"
+#include "bench/service/process_stats.h"
 #include "common/converged_policy.h"
 #include "common/environment.h"
 #include "common/evaluation.h"
@@ -80,6 +80,8 @@ namespace {
 
 namespace pb = ::policyreuse::v1;
 using policy_reuse::bench::BenchServer;
+using policy_reuse::bench::BenchServerOptions;
+using policy_reuse::bench::OwnStub;
 using policy_reuse::bench::Count;
 using policy_reuse::bench::CpuBetween;
 using policy_reuse::bench::CpuSample;
@@ -453,7 +455,7 @@ WatchRun RunWatched(const BenchServer& server, Stub& control, const Config& conf
   run.replay = spec == nullptr;
   std::vector<std::unique_ptr<Stub>> stubs;
   for (int i = 0; i < n; ++i) {
-    stubs.push_back(server.NewStub());
+    stubs.push_back(OwnStub(server));
     if (stubs.back() == nullptr) {
       run.error = "cannot open a watcher channel";
       return run;
@@ -583,7 +585,7 @@ std::unique_ptr<Stub> StartWithLibrary(BenchServer& server, const Config& config
     std::printf("cannot start prserver: %s\n", std::string(s.message()).c_str());
     return nullptr;
   }
-  auto control = server.NewStub();
+  auto control = OwnStub(server);
   auto imported = ImportLibrary(*control, config.converge_trials_per_alpha);
   if (!imported.ok()) {
     std::printf("%s\n", std::string(imported.status().message()).c_str());
@@ -595,7 +597,8 @@ std::unique_ptr<Stub> StartWithLibrary(BenchServer& server, const Config& config
 
 int ScenarioWatch(const Config& config) {
   std::printf("\n## watch: trial events through WatchJob (K = %d per job)\n\n", config.trials);
-  BenchServer server(config.prserver, Flags(config, {absl::StrCat("--workers=", config.workers)}));
+  BenchServer server(BenchServerOptions(
+      config.prserver, Flags(config, {absl::StrCat("--workers=", config.workers)})));
   std::vector<std::string> library;
   auto control = StartWithLibrary(server, config, &library);
   if (control == nullptr) return 1;
@@ -679,7 +682,7 @@ SubmitPhase RunSubmitters(const BenchServer& server, int clients, int per_client
   SubmitPhase phase;
   std::vector<std::unique_ptr<Stub>> stubs;
   for (int i = 0; i < clients; ++i) {
-    stubs.push_back(server.NewStub());
+    stubs.push_back(OwnStub(server));
     if (stubs.back() == nullptr) {
       phase.first_error = "cannot open a client channel";
       return phase;
@@ -787,13 +790,14 @@ int ScenarioSubmit(const Config& config) {
   std::vector<std::string> notes;
   int failures = 0;
   {
-    BenchServer server(config.prserver, Flags(config, {absl::StrCat("--workers=", config.workers),
-                                                       "--queue_limit=1000000"}));
+    BenchServer server(BenchServerOptions(
+        config.prserver,
+        Flags(config, {absl::StrCat("--workers=", config.workers), "--queue_limit=1000000"})));
     if (auto s = server.Start(); !s.ok()) {
       std::printf("cannot start prserver: %s\n", std::string(s.message()).c_str());
       return 1;
     }
-    auto control = server.NewStub();
+    auto control = OwnStub(server);
     SubmitPhase solo = RunSubmitters(server, 1, config.solo_submits, tiny);
     AddSubmitRow(table, "1 client, queue limit 10^6", 1, solo);
     if (!solo.first_error.empty()) ++failures, notes.push_back("1 client: " + solo.first_error);
@@ -806,12 +810,13 @@ int ScenarioSubmit(const Config& config) {
   }
   {
     // A full queue: one worker, a limit of 1 and one long job holding it.
-    BenchServer server(config.prserver, Flags(config, {"--workers=1", "--queue_limit=1"}));
+    BenchServer server(
+        BenchServerOptions(config.prserver, Flags(config, {"--workers=1", "--queue_limit=1"})));
     if (auto s = server.Start(); !s.ok()) {
       std::printf("cannot start prserver: %s\n", std::string(s.message()).c_str());
       return 1;
     }
-    auto control = server.NewStub();
+    auto control = OwnStub(server);
     pb::JobSpec hog = OmegaSpec(2);
     hog.set_from_scratch(true);
     hog.set_skip_library(true);
@@ -847,7 +852,8 @@ int ScenarioJobs(const Config& config) {
       "\n## jobs: the paper's parameters (K = 2000, K_s = 100, K_r = 1900, H = 100, 4 library "
       "policies), %d jobs, %d workers\n\n",
       config.paper_jobs, config.workers);
-  BenchServer server(config.prserver, Flags(config, {absl::StrCat("--workers=", config.workers)}));
+  BenchServer server(BenchServerOptions(
+      config.prserver, Flags(config, {absl::StrCat("--workers=", config.workers)})));
   std::vector<std::string> library;
   auto control = StartWithLibrary(server, config, &library);
   if (control == nullptr) return 1;
@@ -973,14 +979,14 @@ std::string CpuModel() {
 int ScenarioIdle(const Config& config) {
   const int n = absl::GetFlag(FLAGS_quick) ? 20 : absl::GetFlag(FLAGS_idle_watchers);
   std::printf("\n## idle: %d watchers of a queued job\n\n", n);
-  BenchServer server(config.prserver,
-                     Flags(config, {"--workers=1", absl::StrCat("--max_watchers_per_job=", n),
-                                    absl::StrCat("--max_watchers=", n)}));
+  BenchServer server(BenchServerOptions(
+      config.prserver, Flags(config, {"--workers=1", absl::StrCat("--max_watchers_per_job=", n),
+                                      absl::StrCat("--max_watchers=", n)})));
   if (auto s = server.Start(); !s.ok()) {
     std::printf("cannot start prserver: %s\n", std::string(s.message()).c_str());
     return 1;
   }
-  auto control = server.NewStub();
+  auto control = OwnStub(server);
   pb::JobSpec hog = OmegaSpec(2);
   // Runs for minutes: gamma 0 learns nothing, so trials wander for H steps.
   hog.mutable_total_trials()->set_value(1000000);
@@ -1007,7 +1013,7 @@ int ScenarioIdle(const Config& config) {
   std::vector<std::unique_ptr<Open>> watches;
   int opened = 0;
   for (int i = 0; i < n; ++i) {
-    if (i % 100 == 0) stubs.push_back(server.NewStub());
+    if (i % 100 == 0) stubs.push_back(OwnStub(server));
     auto w = std::make_unique<Open>();
     pb::WatchJobRequest request;
     request.set_name(queued->name());

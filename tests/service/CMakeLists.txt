@@ -20,10 +20,8 @@ add_executable(pr_service_tests
   validation_test.cc
   watch_test.cc
 )
-target_link_libraries(pr_service_tests PRIVATE pr_core pr_proto PkgConfig::SQLITE3 GTest::gtest_main
-  GTest::gmock)
-target_compile_definitions(pr_service_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>")
-add_dependencies(pr_service_tests prserver)
+target_link_libraries(pr_service_tests PRIVATE pr_core pr_proto pr_test_support PkgConfig::SQLITE3
+  GTest::gtest_main GTest::gmock)
 gtest_discover_tests(pr_service_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS service)
 
 # In-process tests of the server library's parts that a client cannot see
@@ -38,7 +36,6 @@ add_executable(pr_server_unit_tests
   store_lifecycle_test.cc
   store_options_test.cc
 )
-target_link_libraries(pr_server_unit_tests PRIVATE pr_server PkgConfig::SQLITE3 GTest::gtest_main
-  GTest::gmock)
-target_compile_definitions(pr_server_unit_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>")
+target_link_libraries(pr_server_unit_tests PRIVATE pr_server pr_test_support PkgConfig::SQLITE3
+  GTest::gtest_main GTest::gmock)
 gtest_discover_tests(pr_server_unit_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)

@@ -21,46 +21,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-struct Exit {
-  int status = -1;  // As waitpid reports it; -1 when it did not exit in time.
-  std::string stderr_text;
-};
-
-// Runs prserver with `flags` until it exits (killing it after `timeout`).
-Exit RunServerToExit(const std::vector<std::string>& flags, const std::string& stderr_path,
-                     std::chrono::seconds timeout) {
-  std::vector<std::string> args = {PRSERVER_PATH, "--listen=127.0.0.1:0"};
-  args.insert(args.end(), flags.begin(), flags.end());
-  const pid_t pid = fork();
-  if (pid == 0) {
-    freopen(stderr_path.c_str(), "w", stderr);
-    std::vector<char*> argv;
-    argv.reserve(args.size() + 1);
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  Exit result;
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  int status = 0;
-  while (waitpid(pid, &status, WNOHANG) == 0) {
-    if (std::chrono::steady_clock::now() > deadline) {
-      kill(pid, SIGKILL);
-      waitpid(pid, &status, 0);
-      status = -1;
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  result.status = status;
-  std::ifstream in(stderr_path);
-  std::stringstream text;
-  text << in.rdbuf();
-  result.stderr_text = text.str();
-  return result;
-}
-
 // Runs one SQL statement on the database file, as an outside tool would.
 void ExecSql(const std::string& db_path, const std::string& sql) {
   sqlite3* db = nullptr;
@@ -122,10 +82,10 @@ class LifecycleTest : public ServiceTest {
 };
 
 TEST_F(LifecycleTest, SecondServerOnTheSameDatabaseRefusesToStart) {
-  const Exit second =
-      RunServerToExit({"--db=" + db()}, dir_.path() + "/second.err", std::chrono::seconds(20));
+  const PrserverExit second =
+      RunPrserverToExit({"--listen=127.0.0.1:0", "--db=" + db()}, dir_.path() + "/second.err");
   ASSERT_NE(second.status, -1) << "the second server kept running";
-  EXPECT_TRUE(WIFEXITED(second.status) && WEXITSTATUS(second.status) == 1) << second.status;
+  EXPECT_EQ(second.exit_code(), 1) << DescribeWaitStatus(second.status);
   EXPECT_THAT(second.stderr_text, HasSubstr("is in use by another prserver"));
   EXPECT_THAT(second.stderr_text, HasSubstr(std::to_string(server_.pid())));
   // The first one is untouched and still serves.

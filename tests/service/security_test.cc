@@ -25,36 +25,11 @@ namespace health = ::grpc::health::v1;
 // Runs prserver with `flags` and expects it to exit by itself within 20 s;
 // returns the exit code and what it wrote to stderr.
 int RunToExit(const TempDir& dir, std::vector<std::string> flags, std::string* stderr_text) {
-  const std::string err_path = dir.path() + "/stderr.txt";
-  std::vector<std::string> args = {PrserverPath(), "--db=" + dir.path() + "/refused.db",
-                                   "--log_level=warning"};
-  args.insert(args.end(), flags.begin(), flags.end());
-  const pid_t pid = fork();
-  if (pid == 0) {
-    FILE* err = std::freopen(err_path.c_str(), "w", stderr);
-    (void)err;
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  int status = 0;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (waitpid(pid, &status, WNOHANG) == 0) {
-    if (std::chrono::steady_clock::now() > deadline) {
-      kill(pid, SIGKILL);
-      waitpid(pid, &status, 0);
-      ADD_FAILURE() << "prserver did not exit by itself";
-      return -1;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  std::ifstream in(err_path);
-  std::stringstream text;
-  text << in.rdbuf();
-  *stderr_text = text.str();
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  flags.insert(flags.begin(), {"--db=" + dir.path() + "/refused.db", "--log_level=warning"});
+  const PrserverExit exit = RunPrserverToExit(flags, dir.path() + "/stderr.txt");
+  if (exit.status == -1) ADD_FAILURE() << "prserver did not exit by itself";
+  *stderr_text = exit.stderr_text;
+  return exit.exit_code();
 }
 
 grpc::StatusCode ListDomainsWith(pb::PolicyReuse::Stub& stub, const std::string& token) {

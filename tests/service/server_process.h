@@ -1,60 +1,41 @@
-// Runs a real prserver binary on a loopback port picked by the OS, with its
-// own SQLite file, for integration tests.
+// The integration tests' prserver: tests/support/prserver_process.h with
+// GoogleTest's checks around it. Start fails the test when the server does
+// not come up; at the end of the test, a server that ended by itself (a
+// crash, a sanitizer report) fails it too.
 #ifndef POLICY_REUSE_TESTS_SERVICE_SERVER_PROCESS_H_
 #define POLICY_REUSE_TESTS_SERVICE_SERVER_PROCESS_H_
-
-#include <sys/types.h>
 
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "grpcpp/grpcpp.h"
-#include "policyreuse/v1/policy_reuse.grpc.pb.h"
+#include "tests/support/prserver_process.h"
+#include "tests/support/temp_dir.h"
 
 namespace policy_reuse::testing {
-
-// The prserver binary the tests run: the one built with them, or the one
-// named by $PRSERVER_UNDER_TEST (to run the tests against another build,
-// e.g. to see which of them an older server fails).
-std::string PrserverPath();
 
 class ServerProcess {
  public:
   // `db_path` persists across Start/Stop so restarts can be tested.
   explicit ServerProcess(std::string db_path, std::vector<std::string> extra_flags = {})
-      : db_path_(std::move(db_path)), extra_flags_(std::move(extra_flags)) {}
+      : process_({.db_path = std::move(db_path), .flags = std::move(extra_flags)}) {}
   ~ServerProcess();
 
-  // Starts the server and waits until it answers; aborts the test on failure.
+  // Starts the server and waits until it answers; fails the test otherwise
+  // (use with ASSERT_NO_FATAL_FAILURE, or as the last step).
   void Start();
-  // SIGTERM and wait; returns the exit status.
-  int Stop();
+  // SIGTERM and wait; returns the wait status.
+  int Stop() { return process_.Stop(); }
   // SIGKILL: a crash.
-  void Kill();
+  void Kill() { process_.Kill(); }
 
-  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
-  std::unique_ptr<policyreuse::v1::PolicyReuse::Stub> NewStub() const;
-  std::shared_ptr<grpc::Channel> channel() const { return channel_; }
-  pid_t pid() const { return pid_; }
-
- private:
-  std::string db_path_;
-  std::vector<std::string> extra_flags_;
-  pid_t pid_ = -1;
-  int port_ = 0;
-  std::shared_ptr<grpc::Channel> channel_;
-};
-
-// A fresh temporary directory, removed at destruction.
-class TempDir {
- public:
-  TempDir();
-  ~TempDir();
-  const std::string& path() const { return path_; }
+  std::string address() const { return process_.address(); }
+  std::unique_ptr<policyreuse::v1::PolicyReuse::Stub> NewStub() const { return process_.NewStub(); }
+  std::shared_ptr<grpc::Channel> channel() const { return process_.channel(); }
+  pid_t pid() const { return process_.pid(); }
 
  private:
-  std::string path_;
+  PrserverProcess process_;
 };
 
 }  // namespace policy_reuse::testing

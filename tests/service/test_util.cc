@@ -119,6 +119,27 @@ WatchResult Watch(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t a
   return result;
 }
 
+WatchResult WatchBatches(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t after,
+                         size_t* messages) {
+  WatchResult out;
+  pb::WatchJobBatchesRequest request;
+  request.set_name(job);
+  request.set_after_sequence(after);
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+  auto reader = stub.WatchJobBatches(&context, request);
+  pb::WatchJobBatchesResponse response;
+  size_t n = 0;
+  while (reader->Read(&response)) {
+    EXPECT_GT(response.events_size(), 0);
+    ++n;
+    for (auto& e : *response.mutable_events()) out.events.push_back(std::move(e));
+  }
+  out.status = reader->Finish();
+  if (messages != nullptr) *messages = n;
+  return out;
+}
+
 pb::Job WaitForState(pb::PolicyReuse::Stub& stub, const std::string& job, pb::JobState state) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   pb::Job current;

@@ -55,6 +55,11 @@ struct WatchResult {
 WatchResult Watch(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t after = 0,
                   size_t max_events = SIZE_MAX);
 
+// The same through WatchJobBatches, until the stream ends; every message
+// must hold at least one event. `messages`, when given, gets their number.
+WatchResult WatchBatches(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t after = 0,
+                         size_t* messages = nullptr);
+
 // Polls GetJob until the job is in `state` or 30 s pass.
 pb::Job WaitForState(pb::PolicyReuse::Stub& stub, const std::string& job, pb::JobState state);
 

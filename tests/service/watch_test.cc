@@ -87,28 +87,6 @@ TEST_F(WatchTest, SlowWatcherDoesNotHoldTheJobBack) {
   EXPECT_EQ(CountTrialEvents(events), 10000);
 }
 
-// The events of WatchJobBatches after `after`, until the stream ends.
-WatchResult WatchBatches(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t after,
-                         size_t* messages = nullptr) {
-  WatchResult out;
-  pb::WatchJobBatchesRequest request;
-  request.set_name(job);
-  request.set_after_sequence(after);
-  grpc::ClientContext context;
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
-  auto reader = stub.WatchJobBatches(&context, request);
-  pb::WatchJobBatchesResponse response;
-  size_t n = 0;
-  while (reader->Read(&response)) {
-    EXPECT_GT(response.events_size(), 0);
-    ++n;
-    for (auto& e : *response.mutable_events()) out.events.push_back(std::move(e));
-  }
-  out.status = reader->Finish();
-  if (messages != nullptr) *messages = n;
-  return out;
-}
-
 TEST_F(WatchTest, BatchesCarryTheSameEventsAsOneEventPerMessage) {
   pb::JobSpec spec = OfficeSpec(12, 15);
   spec.mutable_total_trials()->set_value(30000);

@@ -1,4 +1,4 @@
-#include "bench/service/bench_server.h"
+#include "bench/service/process_stats.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -19,111 +19,12 @@
 
 namespace policy_reuse::bench {
 
-TempDir::TempDir() {
-  std::string tmpl = (std::filesystem::temp_directory_path() / "prbench-XXXXXX").string();
-  if (mkdtemp(tmpl.data()) == nullptr) {
-    std::perror("mkdtemp");
-    std::abort();
-  }
-  path_ = tmpl;
+testing::PrserverOptions BenchServerOptions(std::string binary, std::vector<std::string> flags) {
+  return {.binary = std::move(binary), .flags = std::move(flags), .log_to_file = true};
 }
 
-TempDir::~TempDir() {
-  std::error_code ec;
-  std::filesystem::remove_all(path_, ec);
-}
-
-BenchServer::BenchServer(std::string binary, std::vector<std::string> extra_flags)
-    : binary_(std::move(binary)), extra_flags_(std::move(extra_flags)) {}
-
-BenchServer::~BenchServer() { Stop(5); }
-
-absl::Status BenchServer::Start() {
-  const std::string port_file = dir_.path() + "/port";
-  std::vector<std::string> args = {binary_, "--listen=127.0.0.1:0",
-                                   "--db=" + dir_.path() + "/bench.db", "--port_file=" + port_file,
-                                   "--log_level=warning"};
-  args.insert(args.end(), extra_flags_.begin(), extra_flags_.end());
-  const std::string log = log_path();
-  pid_ = fork();
-  if (pid_ < 0) return absl::InternalError("fork failed");
-  if (pid_ == 0) {
-    // The server must not outlive the benchmark, however it ends.
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      dup2(fd, STDOUT_FILENO);
-      dup2(fd, STDERR_FILENO);
-      close(fd);
-    }
-    std::vector<char*> argv;
-    argv.reserve(args.size() + 1);
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (port_ == 0) {
-    int status = 0;
-    if (waitpid(pid_, &status, WNOHANG) == pid_) {
-      pid_ = -1;
-      return absl::InternalError(
-          absl::StrCat(binary_, " exited early (status ", status, "): ", LogTail()));
-    }
-    if (std::chrono::steady_clock::now() > deadline) {
-      Stop(1);
-      return absl::DeadlineExceededError(absl::StrCat(binary_, " wrote no port in 20 s"));
-    }
-    std::ifstream in(port_file);
-    if (!(in >> port_)) port_ = 0;
-    if (port_ == 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  auto channel = NewChannel();
-  if (channel == nullptr) {
-    Stop(1);
-    return absl::UnavailableError(absl::StrCat("cannot connect to ", address()));
-  }
-  return absl::OkStatus();
-}
-
-int BenchServer::Stop(int grace_seconds) {
-  if (pid_ <= 0) return -1;
-  kill(pid_, SIGTERM);
-  int status = 0;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(grace_seconds);
-  while (waitpid(pid_, &status, WNOHANG) == 0) {
-    if (std::chrono::steady_clock::now() > deadline) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, &status, 0);
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  pid_ = -1;
-  return status;
-}
-
-std::string BenchServer::LogTail(size_t bytes) const {
-  std::ifstream in(log_path(), std::ios::binary);
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return text.size() > bytes ? text.substr(text.size() - bytes) : text;
-}
-
-std::shared_ptr<grpc::Channel> BenchServer::NewChannel() const {
-  grpc::ChannelArguments args;
-  // Every channel gets its own subchannel, hence its own TCP connection.
-  args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
-  args.SetMaxReceiveMessageSize(64 << 20);
-  auto channel = grpc::CreateCustomChannel(address(), grpc::InsecureChannelCredentials(), args);
-  if (!channel->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(10))) {
-    return nullptr;
-  }
-  return channel;
-}
-
-std::unique_ptr<policyreuse::v1::PolicyReuse::Stub> BenchServer::NewStub() const {
-  auto channel = NewChannel();
+std::unique_ptr<policyreuse::v1::PolicyReuse::Stub> OwnStub(const BenchServer& server) {
+  auto channel = server.NewChannel();
   if (channel == nullptr) return nullptr;
   return policyreuse::v1::PolicyReuse::NewStub(channel);
 }
