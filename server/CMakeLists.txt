@@ -26,6 +26,7 @@ add_library(pr_server
   auth.cc
   call_tracker.cc
   event_batch.cc
+  event_sink.cc
   event_wire.cc
   events.cc
   executor.cc

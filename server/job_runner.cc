@@ -12,6 +12,7 @@
 #include "common/evaluation.h"
 #include "common/policy_codec.h"
 #include "common/policy_reuse.h"
+#include "server/event_sink.h"
 #include "server/events.h"
 #include "server/job_checkpoint.pb.h"
 #include "server/log.h"
@@ -27,107 +28,6 @@ namespace internal = ::policyreuse::internal;
 // The sequence of the first event a run generates itself: 1 is the QUEUED
 // event of the submission, 2 the RUNNING event of the first claim.
 constexpr int64_t kFirstRunEvent = 3;
-
-// Numbers a job's events, stores them in batches under the run's lease and
-// publishes each batch once committed.
-class EventSink {
- public:
-  EventSink(Store& store, StreamRegistry& streams, std::shared_ptr<JobStream> stream, pb::Job& job,
-            JobLease lease, int64_t next, int64_t stored, const RunnerOptions& options)
-      : store_(store),
-        streams_(streams),
-        stream_(std::move(stream)),
-        job_(job),
-        lease_(std::move(lease)),
-        stored_(stored),
-        next_(next),
-        options_(options),
-        pending_(stored + 1, options.event_batch) {}
-
-  // Numbers an event of the deterministic run. One whose number is already
-  // stored (a resumed job regenerating what it had written) is dropped.
-  void Emit(pb::JobEvent event) {
-    if (next_++ <= stored_) return;
-    *event.mutable_time() = Now();
-    pending_.Append(std::move(event));
-  }
-  // The same for a trial.
-  void EmitTrial(const EventBatch::Trial& trial) {
-    if (next_++ <= stored_) return;
-    pending_.AppendTrial(trial);
-  }
-
-  // Numbers an event of the job's end: after every stored and pending one,
-  // so the terminal event is always the last, even in a run cancelled before
-  // it caught up with its stored events.
-  // (Its number is its place: the batch numbers what it appends.)
-  void EmitFinal(pb::JobEvent event) {
-    *event.mutable_time() = Now();
-    final_.push_back(std::move(event));
-  }
-  void DropFinal() { final_.clear(); }
-
-  // False while the run is regenerating events that are already stored.
-  bool caught_up() const { return next_ > stored_; }
-  int64_t last_emitted() const { return next_ - 1; }
-
-  // Whether enough events have gathered, or, as of `now`, enough time has
-  // passed, to store them.
-  bool FlushDue(absl::Time now) const {
-    return pending_.size() >= options_.event_batch || now >= next_flush_;
-  }
-
-  // Stores the job row and the pending events (with `checkpoint`, covering
-  // them all, when given) in one transaction, then publishes the events.
-  // While catching up there is nothing new to store.
-  absl::Status Flush(bool* cancel_requested, const std::string* checkpoint = nullptr) {
-    next_flush_ = absl::Now() + options_.flush_interval;
-    if (pending_.empty() && checkpoint == nullptr) return absl::OkStatus();
-    job_.set_last_sequence(pending_.last_sequence());
-    auto cancel =
-        store_.RecordProgress(job_, lease_, pending_, checkpoint, pending_.last_sequence());
-    if (!cancel.ok()) return cancel.status();
-    *cancel_requested = *cancel;
-    Publish();
-    return absl::OkStatus();
-  }
-
-  // Stores the job's end: the pending and final events with the job row in
-  // its terminal state and, when given, the learned policy. Nothing is
-  // published or kept when it fails.
-  absl::Status Finish(const pb::Policy* policy, const std::string* q_binary) {
-    EventBatch events = pending_;
-    for (const pb::JobEvent& e : final_) events.Append(e);
-    job_.set_last_sequence(events.last_sequence());
-    absl::Status s = store_.FinishJob(job_, lease_, events, policy, q_binary);
-    if (s.ok()) {
-      pending_ = std::move(events);
-      Publish();
-      final_.clear();
-    }
-    return s;
-  }
-
- private:
-  void Publish() {
-    if (pending_.empty()) return;
-    stored_ = pending_.last_sequence();
-    streams_.PublishLater(stream_, std::make_shared<const EventBatch>(std::move(pending_)));
-    pending_ = EventBatch(stored_ + 1, options_.event_batch);
-  }
-
-  Store& store_;
-  StreamRegistry& streams_;
-  const std::shared_ptr<JobStream> stream_;
-  pb::Job& job_;
-  const JobLease lease_;
-  int64_t stored_;  // Last sequence in the store.
-  int64_t next_;    // Of the next deterministic event.
-  const RunnerOptions& options_;
-  EventBatch pending_;  // Events stored_ + 1 ...
-  std::vector<pb::JobEvent> final_;
-  absl::Time next_flush_ = absl::Now() + options_.flush_interval;
-};
 
 pb::Phase ToProto(ReusePhase phase) {
   switch (phase) {
@@ -358,7 +258,7 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
   stream->Advance(claimed.last_sequence);
   EventSink sink(store, streams, stream, job, claimed.lease,
                  resume ? resume->stored.sequence() + 1 : kFirstRunEvent, claimed.last_sequence,
-                 options);
+                 options.events);
 
   // Ends the job; falls back to CANCELLED when a cancel was requested
   // meanwhile and to FAILED when the policy's id is taken, and retries what

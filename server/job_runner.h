@@ -23,6 +23,7 @@
 #include <cstdint>
 
 #include "absl/time/time.h"
+#include "server/event_sink.h"
 #include "server/job_stream.h"
 #include "server/store.h"
 
@@ -37,10 +38,7 @@ struct RunnerOptions {
   // A checkpoint at most this many trials, or this long, after the last.
   int checkpoint_trials = 20000;
   absl::Duration checkpoint_interval = absl::Seconds(10);
-  // Events are committed (and published) in batches of this many, or this
-  // often: a row of the store per batch (event_batch.h).
-  int64_t event_batch = 4096;
-  absl::Duration flush_interval = absl::Milliseconds(50);
+  EventSinkOptions events;
 };
 
 // Greedy trials run on a finished policy to measure its gain.

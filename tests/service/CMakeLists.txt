@@ -30,7 +30,9 @@ gtest_discover_tests(pr_service_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 12
 add_executable(pr_server_unit_tests
   auth_test.cc
   event_batch_test.cc
+  event_sink_test.cc
   job_stream_test.cc
+  library_jobs_test.cc
   names_test.cc
   server_process.cc
   store_lifecycle_test.cc

@@ -1,0 +1,118 @@
+// Where a running job's events go: numbered, stored in batches, published.
+#ifndef POLICY_REUSE_SERVER_EVENT_SINK_H_
+#define POLICY_REUSE_SERVER_EVENT_SINK_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/time/clock.h"
+#include "absl/time/time.h"
+#include "policyreuse/v1/policy_reuse.pb.h"
+#include "server/event_batch.h"
+#include "server/events.h"
+#include "server/job_lifecycle.h"
+#include "server/job_stream.h"
+#include "server/store.h"
+
+namespace policy_reuse::server {
+
+struct EventSinkOptions {
+  // Events are committed (and published) in batches of this many, or this
+  // often: a row of the store per batch (event_batch.h).
+  int64_t batch_events = 4096;
+  absl::Duration flush_interval = absl::Milliseconds(50);
+};
+
+// Numbers a run's events, stores them in batches under the run's lease and
+// publishes each batch to the job's watchers once it is committed.
+//
+// A resumed run regenerates the events its previous runs stored (the run is
+// deterministic); the sink drops those by number, so watchers and the store
+// see every event once. The job's terminal events come last whatever the
+// run had caught up with (EmitFinal).
+//
+// Errors are the store's: ABORTED when the lease went stale (another run
+// owns the job; nothing more may be written), others when the write failed
+// (nothing of it was stored or published; the caller may retry).
+//
+// Not thread-safe: one job thread owns it. `store`, `streams` and `job`
+// are not owned and must outlive it.
+class EventSink {
+ public:
+  EventSink(Store& store, StreamRegistry& streams, std::shared_ptr<JobStream> stream, pb::Job& job,
+            JobLease lease, int64_t next, int64_t stored, const EventSinkOptions& options)
+      : store_(store),
+        streams_(streams),
+        stream_(std::move(stream)),
+        job_(job),
+        lease_(std::move(lease)),
+        stored_(stored),
+        next_(next),
+        options_(options),
+        pending_(stored + 1, options.batch_events) {}
+
+  // Numbers an event of the deterministic run. One whose number is already
+  // stored (a resumed job regenerating what it had written) is dropped.
+  void Emit(pb::JobEvent event) {
+    if (next_++ <= stored_) return;
+    *event.mutable_time() = Now();
+    pending_.Append(std::move(event));
+  }
+  // The same for a trial.
+  void EmitTrial(const EventBatch::Trial& trial) {
+    if (next_++ <= stored_) return;
+    pending_.AppendTrial(trial);
+  }
+
+  // Numbers an event of the job's end: after every stored and pending one,
+  // so the terminal event is always the last, even in a run cancelled before
+  // it caught up with its stored events.
+  // (Its number is its place: the batch numbers what it appends.)
+  void EmitFinal(pb::JobEvent event) {
+    *event.mutable_time() = Now();
+    final_.push_back(std::move(event));
+  }
+  void DropFinal() { final_.clear(); }
+
+  // False while the run is regenerating events that are already stored.
+  bool caught_up() const { return next_ > stored_; }
+  int64_t last_emitted() const { return next_ - 1; }
+
+  // Whether enough events have gathered, or, as of `now`, enough time has
+  // passed, to store them.
+  bool FlushDue(absl::Time now) const {
+    return pending_.size() >= options_.batch_events || now >= next_flush_;
+  }
+
+  // Stores the job row and the pending events (with `checkpoint`, covering
+  // them all, when given) in one transaction, then publishes the events.
+  // While catching up there is nothing new to store.
+  absl::Status Flush(bool* cancel_requested, const std::string* checkpoint = nullptr);
+
+  // Stores the job's end: the pending and final events with the job row in
+  // its terminal state and, when given, the learned policy. Nothing is
+  // published or kept when it fails.
+  absl::Status Finish(const pb::Policy* policy, const std::string* q_binary);
+
+ private:
+  void Publish();
+
+  Store& store_;
+  StreamRegistry& streams_;
+  const std::shared_ptr<JobStream> stream_;
+  pb::Job& job_;
+  const JobLease lease_;
+  int64_t stored_;  // Last sequence in the store.
+  int64_t next_;    // Of the next deterministic event.
+  const EventSinkOptions options_;
+  EventBatch pending_;  // Events stored_ + 1 ...
+  std::vector<pb::JobEvent> final_;
+  absl::Time next_flush_ = absl::Now() + options_.flush_interval;
+};
+
+}  // namespace policy_reuse::server
+
+#endif  // POLICY_REUSE_SERVER_EVENT_SINK_H_

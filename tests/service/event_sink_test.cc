@@ -1,0 +1,168 @@
+// The event sink in-process, on a real SQLite file: what a running job's
+// events become in the store and on its stream.
+#include "server/event_sink.h"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/time/clock.h"
+#include "gtest/gtest.h"
+#include "server/events.h"
+#include "server/job_stream.h"
+#include "server/store.h"
+#include "tests/support/temp_dir.h"
+
+namespace policy_reuse::server {
+namespace {
+
+class EventSinkTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto store = Store::Open(dir_.path() + "/library.db");
+    ASSERT_TRUE(store.ok()) << store.status();
+    store_ = *std::move(store);
+    Store::NewJob in;
+    in.job.set_state(pb::JOB_STATE_QUEUED);
+    in.job.mutable_spec()->set_domain("domains/office");
+    in.job.mutable_spec()->set_skip_library(true);
+    in.first_event = StateEvent(pb::JOB_STATE_QUEUED, "submitted");
+    in.first_event.set_sequence(1);
+    bool existed = false;
+    auto inserted = store_->InsertJob(in, &existed);
+    ASSERT_TRUE(inserted.ok()) << inserted.status();
+    id_ = std::stoll(inserted->name().substr(5));
+    auto claimed = store_->ClaimJob(id_, "runner-a");
+    ASSERT_TRUE(claimed.ok()) << claimed.status();
+    claimed_ = *std::move(claimed);
+    stream_ = streams_.Open(id_, claimed_.job.name(), claimed_.last_sequence);
+  }
+
+  // A sink for a run whose first own event is `next`, with the store
+  // holding events up to `stored`.
+  std::unique_ptr<EventSink> Sink(pb::Job& job, const JobLease& lease, int64_t next,
+                                  int64_t stored) {
+    EventSinkOptions options;
+    options.batch_events = 4;
+    options.flush_interval = absl::InfiniteDuration();
+    return std::make_unique<EventSink>(*store_, streams_, stream_, job, lease, next, stored,
+                                       options);
+  }
+
+  static EventBatch::Trial TrialWithGain(int trial, double gain) {
+    EventBatch::Trial t;
+    t.phase = pb::PHASE_SCRATCH;
+    t.trial = trial;
+    t.phase_trial = trial;
+    t.total_trials = 100;
+    t.gain = gain;
+    return t;
+  }
+
+  std::vector<pb::JobEvent> Stored() {
+    auto events = store_->ReadEvents(id_, 0, 1000);
+    EXPECT_TRUE(events.ok()) << events.status();
+    return events.ok() ? *events : std::vector<pb::JobEvent>{};
+  }
+
+  // The stream's last event once the registry's thread has delivered what
+  // was handed to it (within 10 s).
+  int64_t PublishedUpTo(int64_t expected) {
+    const absl::Time deadline = absl::Now() + absl::Seconds(10);
+    while (stream_->last_sequence() < expected && absl::Now() < deadline) {
+      absl::SleepFor(absl::Milliseconds(2));
+    }
+    return stream_->last_sequence();
+  }
+
+  testing::TempDir dir_;
+  std::unique_ptr<Store> store_;
+  StreamRegistry streams_;
+  int64_t id_ = 0;
+  Store::ClaimedJob claimed_;
+  std::shared_ptr<JobStream> stream_;
+};
+
+TEST_F(EventSinkTest, NumbersEventsAndPublishesThemOnlyOnceStored) {
+  pb::Job job = claimed_.job;
+  auto sink = Sink(job, claimed_.lease, 3, claimed_.last_sequence);
+  for (int t = 1; t <= 5; ++t) sink->EmitTrial(TrialWithGain(t, 0.1 * t));
+  EXPECT_TRUE(sink->FlushDue(absl::Now()));  // 5 >= the batch of 4.
+  EXPECT_EQ(sink->last_emitted(), 7);
+  // Nothing is stored or published before the flush.
+  EXPECT_EQ(Stored().size(), 2u);
+  EXPECT_EQ(stream_->last_sequence(), 2);
+  bool cancel = true;
+  ASSERT_TRUE(sink->Flush(&cancel).ok());
+  EXPECT_FALSE(cancel);
+  EXPECT_FALSE(sink->FlushDue(absl::Now()));
+  const std::vector<pb::JobEvent> events = Stored();
+  ASSERT_EQ(events.size(), 7u);
+  for (size_t i = 0; i < events.size(); ++i) EXPECT_EQ(events[i].sequence(), int64_t(i) + 1);
+  EXPECT_DOUBLE_EQ(events[6].trial().gain(), 0.5);
+  EXPECT_EQ(job.last_sequence(), 7);
+  EXPECT_EQ(PublishedUpTo(7), 7);
+}
+
+TEST_F(EventSinkTest, AResumedRunDropsTheEventsItsFirstRunStored) {
+  pb::Job job = claimed_.job;
+  auto first = Sink(job, claimed_.lease, 3, claimed_.last_sequence);
+  for (int t = 1; t <= 3; ++t) first->EmitTrial(TrialWithGain(t, 1.0));
+  bool cancel = false;
+  ASSERT_TRUE(first->Flush(&cancel).ok());  // Events 3..5 are stored.
+  // The deterministic run starts over from its first event: 3..5 again,
+  // then new ones. Only those reach the store, each number once.
+  auto resumed = Sink(job, claimed_.lease, 3, 5);
+  for (int t = 1; t <= 3; ++t) {
+    EXPECT_FALSE(resumed->caught_up());
+    resumed->EmitTrial(TrialWithGain(t, 9.0));
+  }
+  EXPECT_TRUE(resumed->caught_up());
+  resumed->EmitTrial(TrialWithGain(4, 2.0));
+  ASSERT_TRUE(resumed->Flush(&cancel).ok());
+  const std::vector<pb::JobEvent> events = Stored();
+  ASSERT_EQ(events.size(), 6u);
+  for (int i = 2; i < 5; ++i) EXPECT_DOUBLE_EQ(events[i].trial().gain(), 1.0) << i;
+  EXPECT_EQ(events[5].sequence(), 6);
+  EXPECT_DOUBLE_EQ(events[5].trial().gain(), 2.0);
+}
+
+TEST_F(EventSinkTest, TheEndComesAfterEveryEventAndIsStoredWithTheJob) {
+  pb::Job job = claimed_.job;
+  auto sink = Sink(job, claimed_.lease, 3, claimed_.last_sequence);
+  sink->EmitTrial(TrialWithGain(1, 0.5));
+  sink->EmitFinal(StateEvent(pb::JOB_STATE_SUCCEEDED, ""));
+  job.set_state(pb::JOB_STATE_SUCCEEDED);
+  ASSERT_TRUE(sink->Finish(nullptr, nullptr).ok());
+  const std::vector<pb::JobEvent> events = Stored();
+  ASSERT_EQ(events.size(), 4u);
+  EXPECT_TRUE(events[2].has_trial());
+  EXPECT_EQ(events[3].state_change().state(), pb::JOB_STATE_SUCCEEDED);
+  auto stored = store_->GetJob(id_);
+  ASSERT_TRUE(stored.ok());
+  EXPECT_EQ(stored->state(), pb::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(stored->last_sequence(), 4);
+  EXPECT_EQ(PublishedUpTo(4), 4);
+}
+
+TEST_F(EventSinkTest, AStaleRunStoresAndPublishesNothing) {
+  pb::Job job = claimed_.job;
+  auto stale = Sink(job, claimed_.lease, 3, claimed_.last_sequence);
+  // The job is taken over by another run (a restart re-queued it).
+  ASSERT_TRUE(store_->InterruptRunningJobs().ok());
+  auto second = store_->ClaimJob(id_, "runner-b");
+  ASSERT_TRUE(second.ok()) << second.status();
+  const size_t before = Stored().size();
+  stale->EmitTrial(TrialWithGain(1, 0.5));
+  bool cancel = false;
+  EXPECT_TRUE(absl::IsAborted(stale->Flush(&cancel)));
+  stale->EmitFinal(StateEvent(pb::JOB_STATE_SUCCEEDED, ""));
+  job.set_state(pb::JOB_STATE_SUCCEEDED);
+  EXPECT_TRUE(absl::IsAborted(stale->Finish(nullptr, nullptr)));
+  EXPECT_EQ(Stored().size(), before);
+  absl::SleepFor(absl::Milliseconds(50));  // Give a wrong delivery time to show.
+  EXPECT_EQ(stream_->last_sequence(), claimed_.last_sequence);
+}
+
+}  // namespace
+}  // namespace policy_reuse::server
