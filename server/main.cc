@@ -89,6 +89,9 @@ ABSL_FLAG(int, stream_threads, policy_reuse::server::ServiceOptions{}.stream_thr
 ABSL_FLAG(int, stream_nice, policy_reuse::server::ServiceOptions{}.stream_nice,
           "Nice value (0-19) of the threads serving watchers, so that watchers that cannot "
           "keep up fall behind instead of slowing the jobs; 0 runs them like the rest.");
+ABSL_FLAG(int, worker_nice, policy_reuse::server::SchedulerOptions{}.worker_nice,
+          "Nice value (0-19) of the threads that run jobs, so that calls are answered first on a "
+          "busy machine; 0 runs them like the rest.");
 ABSL_FLAG(int, shutdown_grace_seconds, 5, "How long open calls get to finish on shutdown.");
 ABSL_FLAG(int, checkpoint_trials, policy_reuse::server::RunnerOptions{}.checkpoint_trials,
           "A running job stores a checkpoint at most this many trials after the last one.");
@@ -189,6 +192,9 @@ int main(int argc, char** argv) {
   SchedulerOptions scheduling;
   scheduling.workers = workers;
   scheduling.queue_limit = absl::GetFlag(FLAGS_queue_limit);
+  scheduling.worker_nice = absl::GetFlag(FLAGS_worker_nice);
+  if (scheduling.worker_nice < 0 || scheduling.worker_nice > 19)
+    return Fail("--worker_nice must be between 0 and 19");
   scheduling.runner.checkpoint_trials = absl::GetFlag(FLAGS_checkpoint_trials);
   scheduling.runner.checkpoint_interval = absl::GetFlag(FLAGS_checkpoint_interval);
   if (scheduling.runner.checkpoint_trials < 1)

@@ -12,6 +12,7 @@
 #include "server/events.h"
 #include "server/log.h"
 #include "server/names.h"
+#include "server/thread_priority.h"
 
 namespace policy_reuse::server {
 namespace {
@@ -125,6 +126,7 @@ absl::StatusOr<pb::Job> Scheduler::Cancel(int64_t job_id) {
 }
 
 void Scheduler::WorkerLoop() {
+  LowerThisThreadPriority(options_.worker_nice);
   for (;;) {
     int64_t id = 0;
     std::shared_ptr<JobControl> control;

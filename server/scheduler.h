@@ -33,6 +33,11 @@ struct SchedulerOptions {
   // Most jobs queued or running at once; SubmitTask beyond it is
   // RESOURCE_EXHAUSTED.
   int queue_limit = 1000;
+  // The workers' nice value (thread_priority.h): jobs are batch work, so the
+  // threads that answer calls (nice 0) come first on a busy machine, and a
+  // SubmitTask does not wait behind the jobs it queued. 0 runs them like the
+  // rest.
+  int worker_nice = 5;
   RunnerOptions runner;
 };
 

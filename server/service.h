@@ -31,8 +31,10 @@ struct ServiceOptions {
   int max_watchers = kDefaultMaxWatchers;
   // Threads that read events back from the store for watchers.
   int stream_threads = 2;
-  // Their nice value, and that of gRPC's threads as they serve watchers.
-  int stream_nice = 10;
+  // Their nice value, and that of gRPC's threads as they serve watchers:
+  // 10 steps below the job workers' (SchedulerOptions::worker_nice), so a
+  // job keeps ~9/10 of a core against any number of watchers.
+  int stream_nice = 15;
 };
 
 // WatchJob and WatchJobBatches run on gRPC's callback API (watch_reactor.h),

@@ -1,12 +1,14 @@
-// Running the streaming side of the server below the jobs.
+// Three tiers of priority on a busy machine: calls, then jobs, then watchers.
 //
-// On a machine where the jobs and the watchers share few cores, a job's
-// trial rate should not depend on how many clients watch it: watchers that
-// cannot keep up fall behind into the store and catch up when there is CPU
-// to spare. So the threads that serve watchers (the streaming executor's,
-// and gRPC's callback threads as they run a watch's reactions) lower their
-// own scheduling priority, as `nice` does; the job workers keep theirs.
-// Lowering needs no privilege.
+// Calls first: a SubmitTask or GetJob is a person or a program waiting, and
+// on a machine whose cores the jobs fill it would otherwise wait behind
+// them; so the job workers run at a higher nice value (--worker_nice, 5).
+// Then jobs: a job's trial rate should not depend on how many clients watch
+// it; watchers that cannot keep up fall behind into the store and catch up
+// when there is CPU to spare. So the threads that serve watchers (the
+// streaming executor's, and gRPC's callback threads as they run a watch's
+// reactions) run higher still (--stream_nice, 15). Lowering needs no
+// privilege.
 //
 // Thread-safety: affects only the calling thread.
 #ifndef POLICY_REUSE_SERVER_THREAD_PRIORITY_H_
