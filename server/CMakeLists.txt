@@ -65,3 +65,12 @@ add_executable(prserver main.cc)
 # Not grpc++_reflection: prserver serves its own (server/reflection_service.h).
 target_link_libraries(prserver PRIVATE pr_server absl::flags absl::flags_parse
                                        absl::flags_usage)
+
+# The HTTP dashboard and its JSON/SSE API (server/http/http_server.h), on
+# Debian's cpp-httplib (libcpp-httplib-dev: a maintained HTTP/1.1 server,
+# not a hand-written parser; Debian builds it as a shared library).
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+add_library(pr_http http/curve.cc http/event_stream.cc http/http_server.cc)
+target_link_libraries(pr_http PUBLIC pr_server PkgConfig::HTTPLIB
+                      PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(prserver PRIVATE pr_http)

@@ -41,20 +41,27 @@ absl::Status AddToken(absl::string_view raw, absl::string_view source,
 
 Authenticator::Authenticator(std::vector<std::string> tokens) : tokens_(std::move(tokens)) {}
 
+bool Authenticator::Allows(absl::string_view presented) const {
+  if (tokens_.empty()) return true;
+  // Every token is compared, so the time does not say which one matched.
+  bool match = false;
+  for (const std::string& token : tokens_) match |= ConstantTimeEquals(presented, token);
+  return match;
+}
+
+bool Authenticator::AllowsAuthorization(absl::string_view value) const {
+  if (tokens_.empty()) return true;
+  constexpr absl::string_view kBearer = "Bearer ";
+  return absl::StartsWith(value, kBearer) && Allows(value.substr(kBearer.size()));
+}
+
 grpc::Status Authenticator::Check(const grpc::ServerContextBase& context) const {
   if (tokens_.empty()) return grpc::Status::OK;
   const auto& metadata = context.client_metadata();
   const auto it = metadata.find("authorization");
-  if (it != metadata.end()) {
-    const absl::string_view value(it->second.data(), it->second.size());
-    constexpr absl::string_view kBearer = "Bearer ";
-    if (absl::StartsWith(value, kBearer)) {
-      const absl::string_view presented = value.substr(kBearer.size());
-      // Every token is compared, so the time does not say which one matched.
-      bool match = false;
-      for (const std::string& token : tokens_) match |= ConstantTimeEquals(presented, token);
-      if (match) return grpc::Status::OK;
-    }
+  if (it != metadata.end() &&
+      AllowsAuthorization(absl::string_view(it->second.data(), it->second.size()))) {
+    return grpc::Status::OK;
   }
   return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
                       "missing or wrong 'authorization: Bearer <token>' metadata");

@@ -33,6 +33,12 @@ class Authenticator {
   // not reveal a token's prefix.
   grpc::Status Check(const grpc::ServerContextBase& context) const;
 
+  // The same checks without gRPC (the HTTP dashboard): true when auth is off
+  // or `presented` is one of the tokens (compared in constant time) ...
+  bool Allows(absl::string_view presented) const;
+  // ... or `authorization_value` is "Bearer <one of the tokens>".
+  bool AllowsAuthorization(absl::string_view authorization_value) const;
+
  private:
   std::vector<std::string> tokens_;
 };

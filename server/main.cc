@@ -26,6 +26,7 @@
 #include "server/auth.h"
 #include "server/call_tracker.h"
 #include "server/health_service.h"
+#include "server/http/http_server.h"
 #include "server/idle_streams.h"
 #include "server/job_stream.h"
 #include "server/log.h"
@@ -93,6 +94,15 @@ ABSL_FLAG(int, worker_nice, policy_reuse::server::SchedulerOptions{}.worker_nice
           "Nice value (0-19) of the threads that run jobs, so that calls are answered first on a "
           "busy machine; 0 runs them like the rest.");
 ABSL_FLAG(int, shutdown_grace_seconds, 5, "How long open calls get to finish on shutdown.");
+ABSL_FLAG(std::string, http_listen, "",
+          "If set (HOST:PORT; port 0 picks one, see --http_port_file), also serve the web "
+          "dashboard and its JSON and Server-Sent Events API over HTTP there.");
+ABSL_FLAG(std::string, http_port_file, "", "If set, write the HTTP port served on to this file.");
+ABSL_FLAG(std::string, http_static_dir, "",
+          "The dashboard's built files (web/dist); empty: only the /api routes.");
+ABSL_FLAG(int, http_max_sse_connections, 32,
+          "Most open /api/jobs/{n}/events streams; each holds one HTTP thread.");
+ABSL_FLAG(int64_t, http_max_body_bytes, 1 << 20, "Largest HTTP request body.");
 ABSL_FLAG(int, checkpoint_trials, policy_reuse::server::RunnerOptions{}.checkpoint_trials,
           "A running job stores a checkpoint at most this many trials after the last one.");
 ABSL_FLAG(absl::Duration, checkpoint_interval,
@@ -270,6 +280,37 @@ int main(int argc, char** argv) {
     return Fail(absl::StrCat("cannot listen on ", absl::GetFlag(FLAGS_listen)));
   }
 
+  // The HTTP face calls the same operations as the gRPC one.
+  Library http_library(**store, options.library);
+  Jobs http_jobs(**store, scheduler, options.jobs);
+  std::unique_ptr<http::HttpServer> http_server;
+  if (!absl::GetFlag(FLAGS_http_listen).empty()) {
+    const std::string http_listen = absl::GetFlag(FLAGS_http_listen);
+    if (!IsLoopbackAddress(http_listen) && !auth.enabled() && !absl::GetFlag(FLAGS_insecure)) {
+      return Fail(absl::StrCat("refusing to serve HTTP on ", http_listen,
+                               " with no auth token (see --insecure)"));
+    }
+    http::HttpOptions http_options;
+    http_options.auth = &auth;
+    http_options.static_dir = absl::GetFlag(FLAGS_http_static_dir);
+    http_options.max_sse_connections = absl::GetFlag(FLAGS_http_max_sse_connections);
+    http_options.max_body_bytes = absl::GetFlag(FLAGS_http_max_body_bytes);
+    if (http_options.max_sse_connections < 1) {
+      return Fail("--http_max_sse_connections must be at least 1");
+    }
+    http_server =
+        std::make_unique<http::HttpServer>(**store, http_library, http_jobs, streams, http_options);
+    auto http_port = http_server->Start(http_listen);
+    if (!http_port.ok()) return Fail(std::string(http_port.status().message()));
+    if (!absl::GetFlag(FLAGS_http_port_file).empty()) {
+      const std::string tmp = absl::GetFlag(FLAGS_http_port_file) + ".tmp";
+      std::ofstream(tmp) << *http_port << "\n";
+      std::filesystem::rename(tmp, absl::GetFlag(FLAGS_http_port_file), ec);
+    }
+    std::printf("prserver dashboard on http://%s:%d/\n",
+                http_listen.substr(0, http_listen.rfind(':')).c_str(), *http_port);
+  }
+
   const std::string host =
       absl::GetFlag(FLAGS_listen).substr(0, absl::GetFlag(FLAGS_listen).rfind(':'));
   if (!absl::GetFlag(FLAGS_port_file).empty()) {
@@ -291,6 +332,7 @@ int main(int argc, char** argv) {
   health.Shutdown();
   idle_streams.CancelAll();
   service.BeginShutdown();
+  if (http_server != nullptr) http_server->Shutdown();
   scheduler.Shutdown();
   // Open calls get the grace period to finish; then Shutdown with a
   // deadline of now cancels what is left and closes idle connections at
