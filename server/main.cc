@@ -287,8 +287,9 @@ int main(int argc, char** argv) {
   if (!absl::GetFlag(FLAGS_http_listen).empty()) {
     const std::string http_listen = absl::GetFlag(FLAGS_http_listen);
     if (!IsLoopbackAddress(http_listen) && !auth.enabled() && !absl::GetFlag(FLAGS_insecure)) {
-      return Fail(absl::StrCat("refusing to serve HTTP on ", http_listen,
-                               " with no auth token (see --insecure)"));
+      return Fail(absl::StrCat("refusing --http_listen=", http_listen,
+                               ", which other machines can reach, with no auth token (see "
+                               "--insecure)"));
     }
     http::HttpOptions http_options;
     http_options.auth = &auth;
