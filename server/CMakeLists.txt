@@ -74,3 +74,6 @@ add_library(pr_http http/curve.cc http/event_stream.cc http/http_server.cc)
 target_link_libraries(pr_http PUBLIC pr_server PkgConfig::HTTPLIB
                       PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(prserver PRIVATE pr_http)
+# The dashboard built beside it (web/CMakeLists.txt), the default of
+# --http_static_dir.
+target_compile_definitions(prserver PRIVATE PR_WEB_DIR="${PR_WEB_OUT}")

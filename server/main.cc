@@ -99,7 +99,8 @@ ABSL_FLAG(std::string, http_listen, "",
           "dashboard and its JSON and Server-Sent Events API over HTTP there.");
 ABSL_FLAG(std::string, http_port_file, "", "If set, write the HTTP port served on to this file.");
 ABSL_FLAG(std::string, http_static_dir, "",
-          "The dashboard's built files (web/dist); empty: only the /api routes.");
+          "Directory of the dashboard's files; empty: the build's web/ directory (build/web/dist), "
+          "if it exists; 'none': serve only the /api routes.");
 ABSL_FLAG(int, http_max_sse_connections, 32,
           "Most open /api/jobs/{n}/events streams; each holds one HTTP thread.");
 ABSL_FLAG(int64_t, http_max_body_bytes, 1 << 20, "Largest HTTP request body.");
@@ -294,6 +295,12 @@ int main(int argc, char** argv) {
     http::HttpOptions http_options;
     http_options.auth = &auth;
     http_options.static_dir = absl::GetFlag(FLAGS_http_static_dir);
+#ifdef PR_WEB_DIR
+    if (http_options.static_dir.empty() && std::filesystem::is_directory(PR_WEB_DIR)) {
+      http_options.static_dir = PR_WEB_DIR;
+    }
+#endif
+    if (http_options.static_dir == "none") http_options.static_dir.clear();
     http_options.max_sse_connections = absl::GetFlag(FLAGS_http_max_sse_connections);
     http_options.max_body_bytes = absl::GetFlag(FLAGS_http_max_body_bytes);
     if (http_options.max_sse_connections < 1) {

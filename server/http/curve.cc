@@ -34,12 +34,14 @@ void CurveBuilder::Add(const pb::JobEvent& event) {
     CurveBucket b;
     b.first_trial = t.trial();
     b.min_gain = b.max_gain = t.gain();
+    b.mean_gain = 0;
     buckets.push_back(b);
   }
   CurveBucket& b = buckets.back();
   b.last_trial = t.trial();
   b.min_gain = std::min(b.min_gain, t.gain());
   b.max_gain = std::max(b.max_gain, t.gain());
+  b.mean_gain += (t.gain() - b.mean_gain) / (t.trial() - b.first_trial + 1);
   b.average_gain = t.average_gain();
   b.phase = t.phase();
 }
@@ -60,7 +62,7 @@ std::string CurveToJson(const Curve& curve) {
   nlohmann::json buckets = nlohmann::json::array();
   for (const CurveBucket& b : curve.buckets) {
     buckets.push_back({b.first_trial, b.last_trial, b.min_gain, b.max_gain, b.average_gain,
-                       pb::Phase_Name(b.phase)});
+                       pb::Phase_Name(b.phase), b.mean_gain});
   }
   out["buckets"] = std::move(buckets);
   return out.dump();

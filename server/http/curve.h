@@ -25,6 +25,7 @@ struct CurveBucket {
   double min_gain = 0;
   double max_gain = 0;
   double average_gain = 0;  // The running average at last_trial.
+  double mean_gain = 0;     // The mean gain of the bucket's trials.
   policyreuse::v1::Phase phase = policyreuse::v1::PHASE_UNSPECIFIED;  // Of last_trial.
 };
 
@@ -56,7 +57,7 @@ class CurveBuilder {
 
 // {"trials":..,"totalTrials":..,"lastSequence":..,"selected":..,
 //  "selectionEnd":..,"scores":[{"policy","similarity","trials"}],
-//  "buckets":[[first,last,min,max,avg,phase],...]}
+//  "buckets":[[first,last,min,max,avg,phase,mean],...]}
 std::string CurveToJson(const Curve& curve);
 
 }  // namespace policy_reuse::server::http

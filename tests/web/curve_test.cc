@@ -44,6 +44,7 @@ TEST(CurveTest, AMillionTrialsFoldIntoAThousandBuckets) {
     ASSERT_EQ(b.last_trial, static_cast<int>(i * 1000 + 1000));
     ASSERT_EQ(b.max_gain, 1.0);
     ASSERT_EQ(b.min_gain, -1.0);
+    ASSERT_NEAR(b.mean_gain, 0.499, 1e-9);  // 998 trials of 0.5, one of 1, one of -1.
   }
   EXPECT_EQ(curve.buckets[0].phase, pb::PHASE_SELECTION);
   EXPECT_EQ(curve.buckets[1].phase, pb::PHASE_REUSE);
