@@ -7,13 +7,14 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/setup.sh
-bash deploy/build.sh prserver prclient
+bash deploy/build.sh prserver prclient web
 
 mkdir -p data
 port_file=data/prserver.port
-rm -f "$port_file"
+http_port_file=data/prserver.http.port
+rm -f "$port_file" "$http_port_file"
 ./build/server/prserver --db=data/policy-reuse.db --listen=127.0.0.1:0 --port_file="$port_file" \
-  >data/prserver.log 2>&1 &
+  --http_listen=127.0.0.1:0 --http_port_file="$http_port_file" >data/prserver.log 2>&1 &
 server_pid=$!
 trap 'kill -TERM $server_pid 2>/dev/null; wait $server_pid 2>/dev/null || true' EXIT
 for _ in $(seq 100); do [[ -s $port_file ]] && break; sleep 0.1; done
@@ -21,6 +22,7 @@ for _ in $(seq 100); do [[ -s $port_file ]] && break; sleep 0.1; done
 export PRSERVER_ADDRESS="127.0.0.1:$(cat "$port_file")"
 prclient=./build/client/prclient
 echo "== prserver is up at $PRSERVER_ADDRESS (log: data/prserver.log)"
+echo "== the dashboard: http://127.0.0.1:$(cat "$http_port_file")/ (open it to watch the jobs live)"
 
 # The past tasks of the paper, learned from scratch once and kept in the library.
 goals=("18,14" "21,1" "1,1" "10,18")
