@@ -169,17 +169,18 @@ TEST_F(HttpApiTest, BadInputIsAJsonErrorNamingTheField) {
 
 class HttpAuthTest : public ::testing::Test {
  protected:
-  static std::string TokenFile() {
-    static TempDir* dir = new TempDir();
-    const std::string path = dir->path() + "/tokens";
+  // The token file, written before the server (a later member) starts.
+  static std::string WriteTokens(const TempDir& dir) {
+    std::string path = dir.path() + "/tokens";
     std::ofstream(path) << "s3cret\n";
     return path;
   }
-  HttpAuthTest() : server_({"--auth_token_file=" + TokenFile()}) {}
+  HttpAuthTest() : server_({"--auth_token_file=" + WriteTokens(tokens_dir_)}) {}
   void SetUp() override {
     ASSERT_TRUE(server_.Start().ok());
     client_ = server_.Client();
   }
+  TempDir tokens_dir_;
   HttpPrserver server_;
   std::unique_ptr<httplib::Client> client_;
 };

@@ -123,6 +123,7 @@ TEST_F(SseTest, FollowsALiveJobToItsEndAndBoundsOpenStreams) {
   std::atomic<int> open{0};
   std::vector<Read> reads(2);
   std::vector<std::thread> readers;
+  readers.reserve(2);
   for (int i = 0; i < 2; ++i) {
     readers.emplace_back([&, i] {
       auto client = server_.Client();
