@@ -13,18 +13,28 @@ target_link_libraries(pr_codec
 )
 
 add_library(pr_core
+  bandit.cc
   environment.cc
   converged_policy.cc
   evaluation.cc
+  gain_stats.cc
   experiment.cc
   exploration.cc
   grid_map.cc
+  method_recorder.cc
   office.cc
+  office_2006.cc
   parallel.cc
   policy_reuse.cc
+  prq.cc
   q_learning.cc
   random.cc
+  reuse_method.cc
+  reuse_policies.cc
+  scratch_method.cc
+  softmax.cc
   statistics.cc
+  table2_method.cc
   task.cc
 )
 target_include_directories(pr_core PUBLIC ${PROJECT_SOURCE_DIR})

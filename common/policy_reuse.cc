@@ -181,7 +181,7 @@ absl::StatusOr<PolicyReuseResult> RunPolicyReuse(Environment& env,
           const int trial = seg.begin + k;
           result.trials.push_back(o);
           if (observer == nullptr) return true;
-          if (!observer->OnTrial(seg.phase, seg.candidate, trial, k, o)) return false;
+          if (!observer->OnTrialWithTable(seg.phase, seg.candidate, trial, k, o, q)) return false;
           if (k + 1 < seg.length && observer->WantsCheckpoint(trial + 1)) {
             observer->OnCheckpoint({trial + 1, result.similarity, gain, q, SaveRngState(rng)});
           }

@@ -84,6 +84,13 @@ class PolicyReuseObserver {
   // Returning false cancels the run.
   virtual bool OnTrial(ReusePhase phase, int candidate, int trial, int phase_trial,
                        const TrialOutcome& outcome) = 0;
+  // What the run calls after every trial: OnTrial, unless overridden by an
+  // observer that also wants `learning`, the Q table being learned after
+  // that trial (valid only during the call).
+  virtual bool OnTrialWithTable(ReusePhase phase, int candidate, int trial, int phase_trial,
+                                const TrialOutcome& outcome, const QTable& /*learning*/) {
+    return OnTrial(phase, candidate, trial, phase_trial, outcome);
+  }
   // After candidate `candidate` has been scored.
   virtual void OnCandidateScored(int candidate, double similarity) = 0;
   // Once selection is over.

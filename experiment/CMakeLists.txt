@@ -5,6 +5,7 @@ add_library(pr_paper
   csv.cc
   file_util.cc
   gain_table.cc
+  method_figures.cc
   paper_figures.cc
   svg_plot.cc
 )

@@ -11,6 +11,7 @@
 #include "common/parallel.h"
 #include "common/policy_reuse.h"
 #include "common/random.h"
+#include "experiment/method_figures.h"
 
 namespace policy_reuse {
 namespace {
@@ -90,7 +91,7 @@ std::vector<Panel> TestPanels(const std::string& title,
   Panel steps = gain;
   steps.id = "b-steps";
   steps.y_label = "test steps per trial";
-  steps.plotted = false;
+  steps.plotted = options.plot_steps;
   for (const MethodResult* r : results) {
     gain.series.push_back(TestSeries(*r, r->test_gain));
     steps.series.push_back(TestSeries(*r, r->test_steps));
@@ -131,15 +132,18 @@ absl::Status ValidatePaperOptions(const PaperOptions& options) {
   }
   if (options.figures.empty()) return absl::InvalidArgumentError("--figures is empty");
   for (const int f : options.figures) {
-    if (std::find(std::begin(kPaperFigureNumbers), std::end(kPaperFigureNumbers), f) ==
-        std::end(kPaperFigureNumbers)) {
+    const bool methods = std::find(std::begin(kMethodFigureNumbers), std::end(kMethodFigureNumbers),
+                                   f) != std::end(kMethodFigureNumbers);
+    if (!methods && std::find(std::begin(kPaperFigureNumbers), std::end(kPaperFigureNumbers), f) ==
+                        std::end(kPaperFigureNumbers)) {
       return absl::InvalidArgumentError(
           absl::StrCat("unknown figure ", f, "; the paper's experiments are figures ",
-                       absl::StrJoin(kPaperFigureNumbers, ","),
+                       absl::StrJoin(kPaperFigureNumbers, ","), " and the reuse methods' figures ",
+                       absl::StrJoin(kMethodFigureNumbers, ","),
                        f == 2 ? " (figure 2 is the map of the domain)" : ""));
     }
-    if (f == 6 && options.trials < kPaperSelectionTrials[1]) {
-      return absl::InvalidArgumentError(absl::StrCat("figure 6 needs --trials of at least ",
+    if ((f == 6 || methods) && options.trials < kPaperSelectionTrials[1]) {
+      return absl::InvalidArgumentError(absl::StrCat("figure ", f, " needs --trials of at least ",
                                                      kPaperSelectionTrials[1],
                                                      " (its largest K_s); got ", options.trials));
     }
@@ -260,6 +264,9 @@ absl::StatusOr<Figure> PaperFigures::Run(int number) {
       return Figure5();
     case 6:
       return Figure6();
+    case 7:
+    case 8:
+      return MethodsFigure(number);
   }
   return absl::InvalidArgumentError(absl::StrCat("unknown figure ", number));
 }
@@ -368,6 +375,38 @@ absl::StatusOr<Figure> PaperFigures::Figure6() {
                                         " runs (by run: ", absl::StrJoin(per_run, " "), ")"));
   }
   return figure;
+}
+
+absl::StatusOr<Figure> PaperFigures::MethodsFigure(int number) {
+  const MethodFigureDomain domain = MethodFigureDomainFor(number);
+  MethodFigureOptions o;
+  o.runs = options_.runs;
+  o.seed = options_.seed;
+  o.threads = options_.threads;
+  o.trials = options_.trials;
+  o.test_every = options_.test_every;
+  o.test_trials = options_.test_trials;
+  o.relearn_library = options_.relearn_library;
+  // Figure 7's library is Pi_1..Pi_4 of the paper figures.
+  std::vector<QTable> library;
+  if (!o.relearn_library) {
+    if (number == 7) {
+      library = past_;
+    } else {
+      std::vector<uint64_t> seeds;
+      for (int i = 0; i < static_cast<int>(domain.past.size()); ++i) {
+        seeds.push_back(LibrarySeed(options_.seed, number, -1, i));
+      }
+      library = LearnLibrary(domain, seeds, options_.threads);
+    }
+  }
+  auto made = MakeMethodFigure(domain, o, library);
+  if (!made.ok()) return made.status();
+  for (std::unique_ptr<MethodResult>& r : made->results) {
+    order_.push_back(r.get());
+    method_figure_results_.push_back(std::move(r));
+  }
+  return std::move(made->figure);
 }
 
 }  // namespace policy_reuse

@@ -51,8 +51,14 @@ struct PaperOptions {
   int test_every = 100;    // Test the Q table every this many trials (0: never).
   int test_trials = 1000;  // Greedy trials per test.
   std::vector<int> figures = {1, 3, 4, 5, 6};
+  // Figures 7 and 8 (method_figures.h): re-learn the library once per run.
+  bool relearn_library = false;
+  // Draw the greedy test steps of figures 3 and 4 as SVGs too (figures 7
+  // and 8 always do); off, so the paper figures' files stay as they were.
+  bool plot_steps = false;
 };
 
+// Figures 7 and 8 (the reuse methods compared, method_figures.h) run too.
 // Errors name the option: an unknown figure number, runs < 1, trials < 1,
 // negative thread or test counts, or too few trials for Figure 6's K_s.
 absl::Status ValidatePaperOptions(const PaperOptions& options);
@@ -97,12 +103,14 @@ class PaperFigures {
   absl::StatusOr<Figure> Figure4();
   absl::StatusOr<Figure> Figure5();
   absl::StatusOr<Figure> Figure6();
+  absl::StatusOr<Figure> MethodsFigure(int number);
 
   PaperOptions options_;
   std::vector<QTable> past_;
   Environment env_;  // The new task, Omega.
   std::map<std::string, std::unique_ptr<MethodResult>> cache_;
   std::vector<const MethodResult*> order_;
+  std::vector<std::unique_ptr<MethodResult>> method_figure_results_;
 };
 
 }  // namespace policy_reuse

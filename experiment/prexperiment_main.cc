@@ -31,11 +31,18 @@ ABSL_FLAG(int, runs, 10, "independent runs per method (the paper uses 10)");
 ABSL_FLAG(uint64_t, seed, 1, "seed of all randomness; equal seeds give identical output");
 ABSL_FLAG(int, threads, 0, "worker threads; 0 means one per core");
 ABSL_FLAG(std::string, out, "out/figures", "folder for the CSV, SVG and summary.md files");
-ABSL_FLAG(std::vector<std::string>, figures, std::vector<std::string>({"1", "3", "4", "5", "6"}),
-          "comma-separated figure numbers to reproduce, from 1,3,4,5,6");
+ABSL_FLAG(
+    std::vector<std::string>, figures, std::vector<std::string>({"1", "3", "4", "5", "6"}),
+    "comma-separated figure numbers to reproduce, from 1,3,4,5,6 (the paper) and 7,8 (the reuse "
+    "methods compared)");
 ABSL_FLAG(int, trials, 2000, "learning trials K per run");
 ABSL_FLAG(int, test_every, 100, "test the learned Q table every this many trials (0: never)");
 ABSL_FLAG(int, test_trials, 1000, "greedy trials per test");
+ABSL_FLAG(bool, relearn_library, false,
+          "figures 7 and 8: re-learn the past policies for every run, so the spread over runs "
+          "includes the library's");
+ABSL_FLAG(bool, plot_steps, false,
+          "also draw the greedy test steps of figures 3 and 4 as SVGs (figure3b-steps.svg, ...)");
 
 namespace policy_reuse {
 namespace {
@@ -92,7 +99,9 @@ absl::StatusOr<std::vector<std::string>> WriteFigure(const Figure& figure, const
 std::string CommandLine(const PaperOptions& o, const std::string& out) {
   return absl::StrCat("prexperiment --runs=", o.runs, " --seed=", o.seed, " --trials=", o.trials,
                       " --test_every=", o.test_every, " --test_trials=", o.test_trials,
-                      " --figures=", absl::StrJoin(o.figures, ","), " --out=", out);
+                      " --figures=", absl::StrJoin(o.figures, ","),
+                      o.relearn_library ? " --relearn_library" : "",
+                      o.plot_steps ? " --plot_steps" : "", " --out=", out);
 }
 
 int Fail(const absl::Status& status) {
@@ -103,9 +112,11 @@ int Fail(const absl::Status& status) {
 int Main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
       "Reproduces the figures of Fernandez & Veloso, \"Exploration and Policy Reuse\", on the "
-      "built-in office domain.\nUsage: prexperiment [--runs=10] [--seed=1] [--threads=0] "
+      "built-in office domain, and compares the reuse methods of docs/methods.md.\nUsage: "
+      "prexperiment [--runs=10] [--seed=1] [--threads=0] "
       "[--out=out/figures] [--figures=1,3,4,5,6] [--trials=2000] [--test_every=100] "
-      "[--test_trials=1000]");
+      "[--test_trials=1000] [--relearn_library] [--plot_steps]\nFigures 7 and 8 compare the reuse "
+      "methods (table2, prq, bandit, scratch) on office and office-2006.");
   const std::vector<char*> args = absl::ParseCommandLine(argc, argv);
   if (args.size() > 1) {
     return Fail(absl::InvalidArgumentError(
@@ -118,6 +129,8 @@ int Main(int argc, char** argv) {
   options.trials = absl::GetFlag(FLAGS_trials);
   options.test_every = absl::GetFlag(FLAGS_test_every);
   options.test_trials = absl::GetFlag(FLAGS_test_trials);
+  options.relearn_library = absl::GetFlag(FLAGS_relearn_library);
+  options.plot_steps = absl::GetFlag(FLAGS_plot_steps);
   auto figures = ParseFigures(absl::GetFlag(FLAGS_figures));
   if (!figures.ok()) return Fail(figures.status());
   options.figures = *figures;
@@ -131,8 +144,9 @@ int Main(int argc, char** argv) {
               absl::StrJoin(options.figures, ",").c_str(), options.runs, options.trials,
               static_cast<unsigned long long>(options.seed), threads, out.c_str());
 
-  const bool needs_past =
-      std::any_of(options.figures.begin(), options.figures.end(), [](int f) { return f >= 4; });
+  const bool needs_past = std::any_of(options.figures.begin(), options.figures.end(), [&](int f) {
+    return (f >= 4 && f <= 6) || (f == 7 && !options.relearn_library);
+  });
   std::vector<QTable> past;
   std::string past_summary;
   if (needs_past) {
@@ -188,7 +202,11 @@ int Main(int argc, char** argv) {
                     options.runs, " runs:\n\n", formatted, "\n");
   }
   if (!notes.empty()) {
-    absl::StrAppend(&summary, "Candidates chosen by Policy Reuse (Figure 6):\n\n");
+    const bool methods =
+        std::any_of(options.figures.begin(), options.figures.end(), [](int f) { return f >= 7; });
+    absl::StrAppend(&summary, methods
+                                  ? "Candidates chosen (table2, bandit) or of highest W (prq):\n\n"
+                                  : "Candidates chosen by Policy Reuse (Figure 6):\n\n");
     for (const std::string& note : notes) absl::StrAppend(&summary, "- ", note, "\n");
     absl::StrAppend(&summary, "\n");
   }
