@@ -21,6 +21,8 @@ add_library(pr_core
   experiment.cc
   exploration.cc
   grid_map.cc
+  library_decision.cc
+  library_prior.cc
   method_recorder.cc
   office.cc
   office_2006.cc
@@ -32,6 +34,7 @@ add_library(pr_core
   reuse_method.cc
   reuse_policies.cc
   scratch_method.cc
+  similarity_matrix.cc
   softmax.cc
   statistics.cc
   table2_method.cc

@@ -10,6 +10,8 @@ add_executable(pr_core_tests
   policy_reuse_test.cc
   q_learning_test.cc
   random_test.cc
+  reuse_method_test.cc
+  softmax_test.cc
 )
 target_link_libraries(pr_core_tests PRIVATE pr_core GTest::gtest_main GTest::gmock
   absl::strings nlohmann_json::nlohmann_json)
