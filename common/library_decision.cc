@@ -71,8 +71,8 @@ LibraryDecision DecideLibrary(const LibraryConfig& config, const std::vector<dou
   return d;
 }
 
-LibraryDecision DecideLibrary(const LibraryConfig& config, const MethodRunResult& run,
-                              double w_omega) {
+LibraryDecision DecideLibraryForRun(const LibraryConfig& config, const MethodRunResult& run,
+                                    double w_omega) {
   std::vector<double> past;
   for (const PolicyReport& c : run.candidates) past.push_back(c.w);
   return DecideLibrary(config, past, w_omega >= 0 ? w_omega : run.new_policy.w);

@@ -59,8 +59,8 @@ LibraryDecision DecideLibrary(const LibraryConfig& config, const std::vector<dou
 // is `w_omega` when given (>= 0, e.g. a greedy test of the learned policy),
 // else run.new_policy.w (the mean gain of the episodes Pi_Omega acted in,
 // as PLPR uses; table2 has none, so give one).
-LibraryDecision DecideLibrary(const LibraryConfig& config, const MethodRunResult& run,
-                              double w_omega = -1);
+LibraryDecision DecideLibraryForRun(const LibraryConfig& config, const MethodRunResult& run,
+                                    double w_omega = -1);
 
 }  // namespace policy_reuse
 

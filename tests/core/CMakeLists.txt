@@ -4,6 +4,8 @@ add_executable(pr_core_tests
   experiment_test.cc
   exploration_test.cc
   grid_map_test.cc
+  library_decision_test.cc
+  library_prior_test.cc
   paper_results_test.cc
   policy_codec_test.cc
   policy_reuse_checkpoint_test.cc
@@ -11,6 +13,7 @@ add_executable(pr_core_tests
   q_learning_test.cc
   random_test.cc
   reuse_method_test.cc
+  similarity_matrix_test.cc
   softmax_test.cc
 )
 target_link_libraries(pr_core_tests PRIVATE pr_core GTest::gtest_main GTest::gmock
