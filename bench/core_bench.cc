@@ -1,4 +1,5 @@
-// Throughput of the learning core, single-threaded: environment steps per
+// Throughput of the learning core, single-threaded: selection over a library
+// of N policies (the prior, and the prior plus the bandit's trials); environment steps per
 // second (items_per_second) of Q-learning under each exploration strategy
 // of the paper, of the greedy tests, and of Environment::Step alone; and the
 // Q table codec on a 1000x1000 domain's table (bytes_per_second), which a
@@ -17,11 +18,13 @@
 #include "common/environment.h"
 #include "common/evaluation.h"
 #include "common/exploration.h"
+#include "common/library_prior.h"
 #include "common/office.h"
 #include "common/policy_codec.h"
 #include "common/q_learning.h"
 #include "common/q_table.h"
 #include "common/random.h"
+#include "common/reuse_method.h"
 
 namespace policy_reuse {
 namespace {
@@ -162,6 +165,55 @@ void BM_RngDraw(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_RngDraw);
+
+// Selection over a library of N policies (4, 64, 1,024, 10,000) of the
+// office domain with goals on random free cells. BM_PriorRank is the prior
+// alone (library_prior.h: a breadth-first search, then a partial sort),
+// BM_SelectOnLibrary the whole default selection: the prior, then the
+// bandit's K_s = 100 selection trials on the top 4 (K_r = 0). The Q tables
+// are one converged Pi_4 shared by every entry: the cost of a trial does
+// not depend on which table it reuses.
+std::vector<LibraryEntry> RandomLibrary(int n) {
+  const GridMap& map = OfficeMap();
+  Rng rng = MakeRng(5, static_cast<uint64_t>(n));
+  std::vector<LibraryEntry> library(n);
+  for (int k = 0; k < n; ++k) {
+    library[k].num_states = map.num_cells();
+    library[k].goals = {map.CellAt(map.free_cells()[UniformIndex(rng, map.free_cells().size())])};
+  }
+  return library;
+}
+
+void BM_PriorRank(benchmark::State& state) {
+  const std::vector<LibraryEntry> library = RandomLibrary(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    auto ranking = RankLibrary(OfficeMap(), OfficeTaskOmega(), library, PriorConfig{}, 4);
+    benchmark::DoNotOptimize(ranking);
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_PriorRank)->Arg(4)->Arg(64)->Arg(1024)->Arg(10000)->Unit(benchmark::kMicrosecond);
+
+void BM_SelectOnLibrary(benchmark::State& state) {
+  const std::vector<LibraryEntry> library = RandomLibrary(static_cast<int>(state.range(0)));
+  Environment env = OmegaEnvironment();
+  MethodConfig config;
+  config.kind = MethodKind::kBandit;
+  config.reuse_trials = 0;
+  const PolicyLoader load = [](int) -> absl::StatusOr<const QTable*> { return &ConvergedPi4(); };
+  Rng rng = MakeRng(1, 5);
+  for (auto _ : state) {
+    auto run = RunOnLibrary(env, OfficeTaskOmega(), library, load, config, PriorConfig{}, rng);
+    benchmark::DoNotOptimize(run);
+  }
+  state.counters["trials"] = config.selection_trials;
+}
+BENCHMARK(BM_SelectOnLibrary)
+    ->Arg(4)
+    ->Arg(64)
+    ->Arg(1024)
+    ->Arg(10000)
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace policy_reuse

@@ -19,10 +19,10 @@
 // order, with no ranking: the budget fits every policy.
 //
 // Cost: one breadth-first search over the map, O(cells), then O(goals) per
-// entry and a partial sort, O(N log m) for N entries: about a millisecond
-// for 10,000 entries on the office map (bench/core_bench.cc), where one
-// trial of pi-reuse costs about 5 microseconds and scoring the whole
-// library with table2 would need 10,000+ trials.
+// entry and a partial sort, O(N log m) for N entries: about 0.15 ms for
+// 10,000 entries on the office map (BM_PriorRank in bench/core_bench.cc),
+// where one trial of pi-reuse costs about 2 microseconds and scoring the
+// whole library with table2 would take at least 10,000 trials (20 ms).
 //
 // Thread safety: pure functions. Errors: INVALID_ARGUMENT when the task is
 // not valid on the map or m < 1.

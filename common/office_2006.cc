@@ -44,6 +44,7 @@ Task Office2006TaskOmega() { return Task{"omega", {Cell{15, 2}}}; }
 std::vector<Task> Office2006PastTasks() {
   static constexpr Cell kGoals[] = {{3, 2}, {3, 18}, {20, 18}, {20, 2}};
   std::vector<Task> tasks;
+  tasks.reserve(4);
   for (int i = 0; i < 4; ++i) tasks.push_back(Task{absl::StrCat("omega", i + 1), {kGoals[i]}});
   return tasks;
 }

@@ -34,6 +34,7 @@ absl::StatusOr<MethodRunResult> PrqMethod::Run(Environment& env,
   const int n = static_cast<int>(candidates.size());
   MethodRecorder recorder(kind(), n, config().total_trials(), observer);
   std::vector<int> active;
+  active.reserve(n + 1);
   for (int i = 0; i < n; ++i) active.push_back(i);
   active.push_back(kNewPolicy);
   QTable q(env.num_states());

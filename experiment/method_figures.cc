@@ -115,11 +115,14 @@ absl::StatusOr<MethodFigure> MakeMethodFigure(const MethodFigureDomain& domain,
         absl::StrCat("figure ", domain.number, " needs ", num_past, " past policies"));
   }
   std::vector<const QTable*> shared;
+  shared.reserve(shared_library.size());
   for (const QTable& q : shared_library) shared.push_back(&q);
   std::vector<std::vector<const QTable*>> libraries;
   if (options.relearn_library) {
+    libraries.reserve(options.runs);
     for (int run = 0; run < options.runs; ++run) {
       std::vector<const QTable*> lib;
+      lib.reserve(num_past);
       for (int i = 0; i < num_past; ++i) lib.push_back(&per_run[run * num_past + i]);
       libraries.push_back(std::move(lib));
     }
@@ -127,9 +130,9 @@ absl::StatusOr<MethodFigure> MakeMethodFigure(const MethodFigureDomain& domain,
 
   const std::string prefix = domain.number == 7 ? "" : absl::StrCat(domain.name, ": ");
   std::vector<MethodSpec> methods;
-  auto add = [&](std::string name, MethodKind kind, int selection) {
+  auto add = [&](const std::string& name, MethodKind kind, int selection) {
     MethodSpec m;
-    m.name = absl::StrCat(prefix, std::move(name));
+    m.name = absl::StrCat(prefix, name);
     m.kind = MethodSpec::Kind::kMethod;
     m.method.kind = kind;
     m.method.selection_trials = selection;

@@ -394,6 +394,7 @@ absl::StatusOr<Figure> PaperFigures::MethodsFigure(int number) {
       library = past_;
     } else {
       std::vector<uint64_t> seeds;
+      seeds.reserve(domain.past.size());
       for (int i = 0; i < static_cast<int>(domain.past.size()); ++i) {
         seeds.push_back(LibrarySeed(options_.seed, number, -1, i));
       }
