@@ -189,7 +189,12 @@ int Main(int argc, char** argv) {
       " threads. Office domain, new task Ω with its goal at (12, 15); Q-learning with α = 0.05, "
       "γ = 0.95, H = 100; π-reuse with ψ = 1, υ = 0.95. From scratch (section 5.3), ε-greedy "
       "acts greedily with probability 0 + 0.0005 per trial and Boltzmann has τ = 0 + 5 per "
-      "trial.\n\n");
+      "trial.",
+      std::find(options.figures.begin(), options.figures.end(), 8) != options.figures.end()
+          ? " Figure 8 (names prefixed office-2006): the office-2006 domain, Ω at (15, 2), past "
+            "tasks at (3, 2), (3, 18), (20, 18) and (20, 2)."
+          : "",
+      "\n\n");
   const std::vector<const MethodResult*> results = paper.Results();
   if (!results.empty()) {
     const GainTable table = MakeGainTable(results, GainTableCheckpoints(options.trials));
