@@ -100,13 +100,7 @@ TEST_F(LifecycleTest, ResumedJobCancelledBeforeCatchingUpEndsWithItsTerminalEven
                                                     "--checkpoint_interval=1h"});
   server.Start();
   auto stub = server.NewStub();
-  pb::JobSpec spec = OfficeSpec(5, 5, 21);
-  spec.set_from_scratch(true);
-  spec.mutable_total_trials()->set_value(1000000);
-  spec.mutable_horizon()->set_value(1000);
-  spec.mutable_gamma()->set_value(0);
-  spec.set_skip_library(true);
-  const pb::Job job = Submit(*stub, spec);
+  const pb::Job job = Submit(*stub, SlowOfficeSpec(5, 5, 21));
   const pb::Job before = WaitForTrials(*stub, job.name(), 3000);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // Let a batch commit.
   server.Kill();

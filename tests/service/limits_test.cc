@@ -85,18 +85,6 @@ double CpuSecondsOfIdleThreads(pid_t pid) {
   return total - busiest;
 }
 
-// A spec that takes minutes by construction: a million trials of 1000 steps
-// each (gamma 0 keeps every gain 0, so nothing converges early).
-pb::JobSpec SlowSpec() {
-  pb::JobSpec spec = OfficeSpec(12, 15);
-  spec.set_from_scratch(true);
-  spec.mutable_total_trials()->set_value(1'000'000);
-  spec.mutable_horizon()->set_value(1000);
-  spec.mutable_gamma()->set_value(0);
-  spec.set_skip_library(true);
-  return spec;
-}
-
 class LimitsTest : public ServiceTest {};
 
 // Five maximal domains are 5 MiB: more than a client with gRPC's default
@@ -287,9 +275,9 @@ grpc::Status Open(pb::PolicyReuse::Stub& stub, const std::string& job, OpenWatch
 }
 
 TEST_F(WatcherCapTest, WatchersAreCappedPerJobAndInTotal) {
-  const pb::Job running = Submit(*stub_, SlowSpec());
-  const pb::Job queued_a = Submit(*stub_, SlowSpec());
-  const pb::Job queued_b = Submit(*stub_, SlowSpec());
+  const pb::Job running = Submit(*stub_, SlowOfficeSpec());
+  const pb::Job queued_a = Submit(*stub_, SlowOfficeSpec());
+  const pb::Job queued_b = Submit(*stub_, SlowOfficeSpec());
   OpenWatch w[5];
   ASSERT_TRUE(Open(*stub_, queued_a.name(), &w[0]).ok());
   ASSERT_TRUE(Open(*stub_, queued_a.name(), &w[1]).ok());
@@ -324,9 +312,9 @@ class IdleWatchersTest : public ServiceTest {
 // CPU (polling the store every 50 ms, they used 0.11 s of CPU in 3 s here;
 // waiting on the stream registry, 0.00 s).
 TEST_F(IdleWatchersTest, WatchersOfAQueuedJobCostNoCpu) {
-  const pb::Job running = Submit(*stub_, SlowSpec());
+  const pb::Job running = Submit(*stub_, SlowOfficeSpec());
   WaitForState(*stub_, running.name(), pb::JOB_STATE_RUNNING);
-  const pb::Job queued = Submit(*stub_, SlowSpec());
+  const pb::Job queued = Submit(*stub_, SlowOfficeSpec());
   constexpr int kWatchers = 100;
   std::vector<std::unique_ptr<OpenWatch>> watches;
   // One watch first, so that the streaming side's threads exist.

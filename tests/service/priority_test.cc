@@ -53,15 +53,7 @@ int NiceOfAJobThread(const std::vector<std::string>& flags) {
   ServerProcess server(dir.path() + "/library.db", all);
   server.Start();
   auto stub = server.NewStub();
-  // Slow by construction: gamma 0 learns nothing, so every trial wanders
-  // for H = 1000 steps.
-  pb::JobSpec spec = OfficeSpec(5, 5);
-  spec.set_from_scratch(true);
-  spec.mutable_total_trials()->set_value(1000000);
-  spec.mutable_horizon()->set_value(1000);
-  spec.mutable_gamma()->set_value(0);
-  spec.set_skip_library(true);
-  const pb::Job job = Submit(*stub, spec);
+  const pb::Job job = Submit(*stub, SlowOfficeSpec());
   WaitForState(*stub, job.name(), pb::JOB_STATE_RUNNING);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));  // Let it take the lead.
   return NiceOfBusiestThread(server.pid());

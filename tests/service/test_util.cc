@@ -27,6 +27,16 @@ pb::JobSpec OfficeSpec(int x, int y, uint64_t seed) {
   return spec;
 }
 
+pb::JobSpec SlowOfficeSpec(int x, int y, uint64_t seed) {
+  pb::JobSpec spec = OfficeSpec(x, y, seed);
+  spec.set_from_scratch(true);
+  spec.mutable_total_trials()->set_value(1'000'000);
+  spec.mutable_horizon()->set_value(1000);
+  spec.mutable_gamma()->set_value(0);
+  spec.set_skip_library(true);
+  return spec;
+}
+
 const QTable& ConvergedOfficePolicy(int i) {
   static std::mutex mu;
   static std::map<int, QTable> cache;

@@ -21,6 +21,11 @@ pb::Task TaskAt(int x, int y);
 // A spec on the office domain with goal (x, y) and a fixed seed.
 pb::JobSpec OfficeSpec(int x, int y, uint64_t seed = 7);
 
+// A from-scratch spec that takes minutes by construction, so that a test
+// finds it running: a million trials of up to 1000 steps each (gamma 0
+// keeps every gain 0, so nothing converges early), not kept in the library.
+pb::JobSpec SlowOfficeSpec(int x = 12, int y = 15, uint64_t seed = 7);
+
 // A converged Q table for office task Omega_i (cached per process).
 const QTable& ConvergedOfficePolicy(int i);
 

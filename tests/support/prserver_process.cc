@@ -29,6 +29,34 @@ std::string DescribeWaitStatus(int status) {
   return absl::StrCat("ended with wait status ", status);
 }
 
+namespace {
+
+// fork + exec of `args` (args[0] the binary), killed if we die. With
+// `output_path`, its stderr (and, with `also_stdout`, its stdout) go to that
+// file, appended to. -1 when fork fails.
+pid_t Spawn(std::vector<std::string> args, const std::string& output_path, bool also_stdout) {
+  const pid_t pid = fork();
+  if (pid != 0) return pid;
+  // The server must not outlive the test or benchmark, however it ends.
+  prctl(PR_SET_PDEATHSIG, SIGKILL);
+  if (!output_path.empty()) {
+    const int fd = open(output_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      if (also_stdout) dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      close(fd);
+    }
+  }
+  std::vector<char*> argv;
+  argv.reserve(args.size() + 1);
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  execv(argv[0], argv.data());
+  _exit(127);
+}
+
+}  // namespace
+
 int PrserverExit::exit_code() const {
   return status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
@@ -38,21 +66,9 @@ PrserverExit RunPrserverToExit(const std::vector<std::string>& flags,
                                const std::string& binary) {
   std::vector<std::string> args = {binary};
   args.insert(args.end(), flags.begin(), flags.end());
-  const pid_t pid = fork();
-  if (pid == 0) {
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    const int fd = open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      dup2(fd, STDERR_FILENO);
-      close(fd);
-    }
-    std::vector<char*> argv;
-    argv.reserve(args.size() + 1);
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
+  std::error_code ec;
+  std::filesystem::remove(stderr_path, ec);
+  const pid_t pid = Spawn(std::move(args), stderr_path, /*also_stdout=*/false);
   PrserverExit result;
   const absl::Time deadline = absl::Now() + timeout;
   int status = 0;
@@ -91,28 +107,8 @@ absl::Status PrserverProcess::Start(absl::Duration timeout) {
   std::vector<std::string> args = {options_.binary, "--listen=127.0.0.1:0", "--db=" + db_path_,
                                    "--port_file=" + port_file, "--log_level=warning"};
   args.insert(args.end(), options_.flags.begin(), options_.flags.end());
-  const std::string log = log_path();
-  const bool log_to_file = options_.log_to_file;
-  pid_ = fork();
+  pid_ = Spawn(std::move(args), options_.log_to_file ? log_path() : "", /*also_stdout=*/true);
   if (pid_ < 0) return absl::InternalError("fork failed");
-  if (pid_ == 0) {
-    // The server must not outlive the test or benchmark, however it ends.
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (log_to_file) {
-      const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-      if (fd >= 0) {
-        dup2(fd, STDOUT_FILENO);
-        dup2(fd, STDERR_FILENO);
-        close(fd);
-      }
-    }
-    std::vector<char*> argv;
-    argv.reserve(args.size() + 1);
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
   const absl::Time deadline = absl::Now() + timeout;
   while (port_ == 0) {
     if (auto status = EndedByItself()) {
