@@ -26,6 +26,7 @@ add_library(pr_server
   auth.cc
   call_tracker.cc
   event_batch.cc
+  event_sink.cc
   event_wire.cc
   events.cc
   executor.cc
@@ -33,10 +34,13 @@ add_library(pr_server
   health_service.cc
   idle_streams.cc
   job_runner.cc
+  jobs.cc
   job_stream.cc
+  library.cc
   log.cc
   names.cc
   parse_error_interceptor.cc
+  policy_message.cc
   policy_upload.cc
   quote.cc
   reflection_service.cc

@@ -8,6 +8,7 @@ add_executable(pr_service_tests
   library_test.cc
   lifecycle_test.cc
   limits_test.cc
+  priority_test.cc
   protocol_test.cc
   reflection_client.cc
   restart_test.cc
@@ -20,10 +21,8 @@ add_executable(pr_service_tests
   validation_test.cc
   watch_test.cc
 )
-target_link_libraries(pr_service_tests PRIVATE pr_core pr_proto PkgConfig::SQLITE3 GTest::gtest_main
-  GTest::gmock)
-target_compile_definitions(pr_service_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>")
-add_dependencies(pr_service_tests prserver)
+target_link_libraries(pr_service_tests PRIVATE pr_core pr_proto pr_test_support PkgConfig::SQLITE3
+  GTest::gtest_main GTest::gmock)
 gtest_discover_tests(pr_service_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS service)
 
 # In-process tests of the server library's parts that a client cannot see
@@ -32,13 +31,14 @@ gtest_discover_tests(pr_service_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 12
 add_executable(pr_server_unit_tests
   auth_test.cc
   event_batch_test.cc
+  event_sink_test.cc
   job_stream_test.cc
+  library_jobs_test.cc
   names_test.cc
   server_process.cc
   store_lifecycle_test.cc
   store_options_test.cc
 )
-target_link_libraries(pr_server_unit_tests PRIVATE pr_server PkgConfig::SQLITE3 GTest::gtest_main
-  GTest::gmock)
-target_compile_definitions(pr_server_unit_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>")
+target_link_libraries(pr_server_unit_tests PRIVATE pr_server pr_test_support PkgConfig::SQLITE3
+  GTest::gtest_main GTest::gmock)
 gtest_discover_tests(pr_server_unit_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)

@@ -27,6 +27,16 @@ pb::JobSpec OfficeSpec(int x, int y, uint64_t seed) {
   return spec;
 }
 
+pb::JobSpec SlowOfficeSpec(int x, int y, uint64_t seed) {
+  pb::JobSpec spec = OfficeSpec(x, y, seed);
+  spec.set_from_scratch(true);
+  spec.mutable_total_trials()->set_value(1'000'000);
+  spec.mutable_horizon()->set_value(1000);
+  spec.mutable_gamma()->set_value(0);
+  spec.set_skip_library(true);
+  return spec;
+}
+
 const QTable& ConvergedOfficePolicy(int i) {
   static std::mutex mu;
   static std::map<int, QTable> cache;
@@ -117,6 +127,27 @@ WatchResult Watch(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t a
   if (result.events.size() >= max_events) context.TryCancel();
   result.status = reader->Finish();
   return result;
+}
+
+WatchResult WatchBatches(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t after,
+                         size_t* messages) {
+  WatchResult out;
+  pb::WatchJobBatchesRequest request;
+  request.set_name(job);
+  request.set_after_sequence(after);
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+  auto reader = stub.WatchJobBatches(&context, request);
+  pb::WatchJobBatchesResponse response;
+  size_t n = 0;
+  while (reader->Read(&response)) {
+    EXPECT_GT(response.events_size(), 0);
+    ++n;
+    for (auto& e : *response.mutable_events()) out.events.push_back(std::move(e));
+  }
+  out.status = reader->Finish();
+  if (messages != nullptr) *messages = n;
+  return out;
 }
 
 pb::Job WaitForState(pb::PolicyReuse::Stub& stub, const std::string& job, pb::JobState state) {

@@ -21,6 +21,11 @@ pb::Task TaskAt(int x, int y);
 // A spec on the office domain with goal (x, y) and a fixed seed.
 pb::JobSpec OfficeSpec(int x, int y, uint64_t seed = 7);
 
+// A from-scratch spec that takes minutes by construction, so that a test
+// finds it running: a million trials of up to 1000 steps each (gamma 0
+// keeps every gain 0, so nothing converges early), not kept in the library.
+pb::JobSpec SlowOfficeSpec(int x = 12, int y = 15, uint64_t seed = 7);
+
 // A converged Q table for office task Omega_i (cached per process).
 const QTable& ConvergedOfficePolicy(int i);
 
@@ -54,6 +59,11 @@ struct WatchResult {
 // the call is cancelled).
 WatchResult Watch(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t after = 0,
                   size_t max_events = SIZE_MAX);
+
+// The same through WatchJobBatches, until the stream ends; every message
+// must hold at least one event. `messages`, when given, gets their number.
+WatchResult WatchBatches(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t after = 0,
+                         size_t* messages = nullptr);
 
 // Polls GetJob until the job is in `state` or 30 s pass.
 pb::Job WaitForState(pb::PolicyReuse::Stub& stub, const std::string& job, pb::JobState state);
