@@ -1,5 +1,6 @@
 // The three tiers of thread priority (server/thread_priority.h), seen from
 // outside: the thread running a job has the --worker_nice value.
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -35,18 +36,32 @@ ThreadStat ReadThreadStat(const std::filesystem::path& stat_file) {
   return out;
 }
 
-// The nice value of the server's busiest thread: the one running the job.
-int NiceOfBusiestThread(pid_t pid) {
+// The nice value the server started with: its main thread's.
+int NiceOfMainThread(pid_t pid) {
+  return ReadThreadStat("/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/stat")
+      .nice;
+}
+
+// The server's busiest thread but the main one (which opened the store):
+// the one running the job.
+ThreadStat BusiestWorker(pid_t pid) {
   ThreadStat busiest;
+  const std::string main_task = std::to_string(pid);
   for (const auto& task :
        std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/task")) {
+    if (task.path().filename() == main_task) continue;
     const ThreadStat s = ReadThreadStat(task.path() / "stat");
     if (s.cpu_ticks > busiest.cpu_ticks) busiest = s;
   }
-  return busiest.nice;
+  return busiest;
 }
 
-int NiceOfAJobThread(const std::vector<std::string>& flags) {
+struct Nices {
+  int server = 0;  // The process's, as started (the test's own, when run under `nice`).
+  int job = 0;
+};
+
+Nices NicesWith(const std::vector<std::string>& flags) {
   TempDir dir;
   std::vector<std::string> all = {"--workers=1"};
   all.insert(all.end(), flags.begin(), flags.end());
@@ -55,14 +70,27 @@ int NiceOfAJobThread(const std::vector<std::string>& flags) {
   auto stub = server.NewStub();
   const pb::Job job = Submit(*stub, SlowOfficeSpec());
   WaitForState(*stub, job.name(), pb::JOB_STATE_RUNNING);
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // Let it take the lead.
-  return NiceOfBusiestThread(server.pid());
+  // Until the job's thread has run for 50 ms of CPU (a niced worker on a
+  // busy machine may take a while), at most 20 s.
+  ThreadStat worker;
+  for (int i = 0; i < 200 && worker.cpu_ticks < 5; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    worker = BusiestWorker(server.pid());
+  }
+  EXPECT_GE(worker.cpu_ticks, 5) << "the job's thread hardly ran";
+  return {NiceOfMainThread(server.pid()), worker.nice};
 }
 
+// A worker raises its nice value to --worker_nice, never lowers it: under a
+// niced test run the server starts higher, and stays there.
 TEST(PriorityTest, JobsRunBelowTheThreadsThatAnswerCalls) {
-  EXPECT_EQ(NiceOfAJobThread({}), 5);
-  EXPECT_EQ(NiceOfAJobThread({"--worker_nice=0"}), 0);
-  EXPECT_EQ(NiceOfAJobThread({"--worker_nice=12"}), 12);
+  for (const auto& [flags, worker_nice] :
+       {std::pair{std::vector<std::string>{}, 5},
+        std::pair{std::vector<std::string>{"--worker_nice=0"}, 0},
+        std::pair{std::vector<std::string>{"--worker_nice=12"}, 12}}) {
+    const Nices nices = NicesWith(flags);
+    EXPECT_EQ(nices.job, std::max(nices.server, worker_nice)) << "--worker_nice=" << worker_nice;
+  }
 }
 
 }  // namespace
