@@ -196,20 +196,32 @@ TEST_F(ImportLimitsTest, TheStreamsRulesAndTotalLimitNameTheField) {
 TEST_F(ImportLimitsTest, ConcurrentStreamsAreBounded) {
   CreateDomain(*stub_, "small", OpenMap(40, 40));
   const std::string binary = EncodeQTableBinary(DistinctTable(1600));
-  // A first stream that stays open holds the only place.
-  grpc::ClientContext open_context;
+  // A first stream that stays open holds the only place. Until its handler
+  // runs, a probe may still get in, and if the probe holds the place just
+  // then, the first stream is the one refused: then try again.
+  std::unique_ptr<grpc::ClientContext> open_context;
+  std::unique_ptr<grpc::ClientWriter<pb::ImportPolicyRequest>> open;
   pb::Policy open_response;
-  auto open = stub_->ImportPolicy(&open_context, &open_response);
-  ASSERT_TRUE(open->Write(Metadata("held", "domains/small", 5, 5)));
-  // Until its handler runs, another import may still get in; after that,
-  // every other one is refused.
   grpc::Status busy;
-  for (int i = 0; i < 100 && busy.error_code() != grpc::StatusCode::RESOURCE_EXHAUSTED; ++i) {
-    if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    pb::Policy refused;
-    busy = ImportStream(
-        *stub_, Stream(Metadata("probe-" + std::to_string(i), "domains/small", 5, 5), binary, 8192),
-        &refused);
+  for (int attempt = 0; attempt < 5 && busy.error_code() != grpc::StatusCode::RESOURCE_EXHAUSTED;
+       ++attempt) {
+    if (open != nullptr) {
+      open->WritesDone();
+      open->Finish();
+    }
+    open_context = std::make_unique<grpc::ClientContext>();
+    open = stub_->ImportPolicy(open_context.get(), &open_response);
+    ASSERT_TRUE(open->Write(Metadata("held", "domains/small", 5, 5)));
+    for (int i = 0; i < 40 && busy.error_code() != grpc::StatusCode::RESOURCE_EXHAUSTED; ++i) {
+      if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      pb::Policy refused;
+      busy =
+          ImportStream(*stub_,
+                       Stream(Metadata("probe-" + std::to_string(attempt) + "-" + std::to_string(i),
+                                       "domains/small", 5, 5),
+                              binary, 8192),
+                       &refused);
+    }
   }
   EXPECT_EQ(busy.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << busy.error_message();
   EXPECT_NE(busy.error_message().find("--max_concurrent_imports"), std::string::npos)
