@@ -36,6 +36,10 @@ if(PR_BUILD_SERVICE)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(GRPCPP REQUIRED IMPORTED_TARGET grpc++)
   pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+  # The PostgreSQL backend of the store (server/postgres_store.h): libpqxx
+  # 6.4 and the libpq it wraps (Debian's libpqxx-dev, libpq-dev).
+  pkg_check_modules(PQXX REQUIRED IMPORTED_TARGET libpqxx)
+  pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
   find_package(Protobuf REQUIRED)
   find_program(GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
   add_subdirectory(proto)

@@ -1,4 +1,4 @@
-# The service: adapts the learning core to gRPC and SQLite.
+# The service: adapts the learning core to gRPC, SQLite and PostgreSQL.
 
 # The server's private records (not part of the API): a job's checkpoint
 # and the form its events are stored in.
@@ -40,10 +40,13 @@ add_library(pr_server
   policy_upload.cc
   quote.cc
   reflection_service.cc
+  postgres_store.cc
   scheduler.cc
   service.cc
   sqlite.cc
+  sqlite_store.cc
   store.cc
+  store_rows.cc
   thread_priority.cc
   validation.cc
   watch_reactor.cc
@@ -53,7 +56,7 @@ target_include_directories(pr_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pr_server
   PUBLIC pr_core pr_proto PkgConfig::SQLITE3 absl::synchronization absl::time absl::status
          absl::statusor absl::strings absl::random_random absl::str_format
-  PRIVATE nlohmann_json::nlohmann_json
+  PRIVATE nlohmann_json::nlohmann_json PkgConfig::PQXX PkgConfig::LIBPQ
   PUBLIC pr_internal_proto
 )
 

@@ -30,6 +30,7 @@
 #include "server/job_stream.h"
 #include "server/log.h"
 #include "server/parse_error_interceptor.h"
+#include "server/postgres_store.h"
 #include "server/reflection_service.h"
 #include "server/scheduler.h"
 #include "server/service.h"
@@ -41,7 +42,9 @@
 ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
           "Address to serve on; port 0 picks a free port (see --port_file).");
 ABSL_FLAG(std::string, db, "data/policy-reuse.db",
-          "SQLite file of the policy library and the jobs; created if missing.");
+          "Where the policy library and the jobs live: a SQLite file (created if missing), or a "
+          "PostgreSQL database as a libpq URI postgresql://user@host:port/dbname. The password "
+          "comes from PGPASSFILE or PGPASSWORD, never from the URI.");
 ABSL_FLAG(int, workers, 0, "Threads that run jobs; 0 means one per core.");
 ABSL_FLAG(int, queue_limit, 1000, "Most jobs queued or running at once.");
 ABSL_FLAG(std::string, log_level, "info", "debug, info, warning or error.");
@@ -61,9 +64,12 @@ ABSL_FLAG(bool, open_reflection, false,
 ABSL_FLAG(std::string, durability, "normal",
           "normal: a committed write survives a crash of prserver, not of the machine "
           "(SQLite synchronous=NORMAL). full: it survives power loss too "
-          "(synchronous=FULL, an fsync per commit).");
+          "(synchronous=FULL, an fsync per commit). With PostgreSQL, normal keeps the "
+          "database's synchronous_commit and full sets it on.");
 ABSL_FLAG(int, sqlite_readers, policy_reuse::server::StoreOptions{}.max_readers,
           "Most SQLite reader connections open at once.");
+ABSL_FLAG(int, pg_connections, policy_reuse::server::PostgresOptions{}.max_connections,
+          "Most PostgreSQL connections open at once (with --db=postgresql://...).");
 ABSL_FLAG(int, max_watchers_per_job, policy_reuse::server::kDefaultMaxWatchersPerJob,
           "Most open WatchJob streams per job.");
 ABSL_FLAG(int, max_watchers, policy_reuse::server::kDefaultMaxWatchers,
@@ -140,8 +146,12 @@ int main(int argc, char** argv) {
   StoreOptions store_options;
   store_options.max_readers = absl::GetFlag(FLAGS_sqlite_readers);
   if (store_options.max_readers < 1) return Fail("--sqlite_readers must be at least 1");
+  store_options.postgres.max_connections = absl::GetFlag(FLAGS_pg_connections);
+  if (store_options.postgres.max_connections < 1)
+    return Fail("--pg_connections must be at least 1");
   if (absl::GetFlag(FLAGS_durability) == "full") {
     store_options.sqlite.synchronous = SqliteOptions::Synchronous::kFull;
+    store_options.postgres.synchronous_commit = true;
   } else if (absl::GetFlag(FLAGS_durability) != "normal") {
     return Fail("--durability must be normal or full");
   }
@@ -175,14 +185,21 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  const std::string db_path = absl::GetFlag(FLAGS_db);
-  const std::filesystem::path parent = std::filesystem::path(db_path).parent_path();
+  const std::string db = absl::GetFlag(FLAGS_db);
+  std::string db_name = db;  // As messages show it.
   std::error_code ec;
   // The database, its -wal and -shm files and any directory made here are
   // for this user only: the library and every job are in them.
   umask(077);
-  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
-  auto store = Store::Open(db_path, store_options);
+  if (IsPostgresUri(db)) {
+    auto display = PostgresDisplayName(db);
+    if (!display.ok()) return Fail(std::string(display.status().message()));
+    db_name = *display;
+  } else if (const std::filesystem::path parent = std::filesystem::path(db).parent_path();
+             !parent.empty()) {
+    std::filesystem::create_directories(parent, ec);
+  }
+  auto store = Store::Open(db, store_options);
   if (!store.ok()) return Fail(std::string(store.status().message()));
 
   StreamRegistry streams;
@@ -270,7 +287,7 @@ int main(int argc, char** argv) {
     std::filesystem::rename(tmp, absl::GetFlag(FLAGS_port_file), ec);
   }
   std::printf("prserver listening on %s:%d (database %s, %d workers, %s)\n", host.c_str(), port,
-              db_path.c_str(), workers,
+              db_name.c_str(), workers,
               auth.enabled()
                   ? (absl::GetFlag(FLAGS_open_reflection) ? "auth on; health and reflection open"
                                                           : "auth on; health open")

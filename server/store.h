@@ -1,37 +1,81 @@
-// The persistent state of the service in one SQLite file: domains, the
-// policy library, jobs (the queue included) and every job event.
+// The store contract: the persistent state of the service (domains, the
+// policy library, jobs with the queue, every job event), whatever holds it.
+// Two backends implement it with the same semantics, and one contract test
+// suite (tests/store/store_contract_test.cc) runs every test against both:
+//   - SqliteStore (sqlite_store.h): one SQLite file, the embedded default.
+//   - PostgresStore (postgres_store.h): a PostgreSQL database, for a library
+//     shared beyond one machine.
+// Store::Open picks one from the --db text.
 //
-// Concurrency: one writer connection behind a mutex, every write one short
-// `BEGIN IMMEDIATE` transaction; reads on a pool of their own connections.
-// With WAL, readers never wait for the writer and the busy timeout absorbs
-// checkpoints, so `database is locked` never reaches a client. A write that
-// changes several rows (a job ending with its event and its learned policy)
-// is one transaction, so a crash never leaves half of it.
+// Transactions. Every method is one transaction of the backend: it happens
+// whole or not at all, and a crash at any point leaves either all of it or
+// none. Writes are serializable: the result is as if the writes of every
+// thread and every process had happened one at a time, in some order
+// (SQLite: one writer connection, BEGIN IMMEDIATE; PostgreSQL: SERIALIZABLE
+// transactions, run again when the database reports a serialization
+// failure or a deadlock, so a caller never sees either). A read sees only
+// committed writes. The units that are atomic together:
+//   - InsertJob: the job row, its first event, the reservation of the id of
+//     the policy it will learn, the hold on its candidates.
+//   - ClaimJob / ClaimNextJob: QUEUED -> RUNNING, the new lease, the RUNNING
+//     event of a first claim, reading the checkpoint.
+//   - RecordProgress: the job row, its events, the checkpoint.
+//   - FinishJob: the terminal row, the last events, the learned policy, the
+//     release of the checkpoint, the reservation and the candidates.
+//   - CancelQueuedJob, InterruptRunningJobs (all jobs at once), and marking a
+//     damaged row FAILED with its terminal event.
+// Events are append-only; ReadEvents may read in several steps and stays
+// consistent because stored events never change.
 //
-// One process at a time: Open takes an exclusive lock (flock) on the
-// database file for the store's life, released by the kernel if the process
-// dies, so a second prserver on the same file refuses to start instead of
-// running its jobs too. "<path>.lock" holds the owner's pid, for messages.
+// Errors: every method answers OK or one of these, and only these mean what
+// they say here:
+//   NOT_FOUND           the named domain, policy or job does not exist.
+//   ALREADY_EXISTS      the name is taken (or a policy id is reserved by a
+//                       job that will learn it).
+//   INVALID_ARGUMENT    ids that start with "job-" for imports and explicit
+//                       policy ids; a request_id reused for another request;
+//                       a page key not from this list.
+//   FAILED_PRECONDITION a job transition from a state it does not start
+//                       from (job_lifecycle.h); deleting what is in use or
+//                       built in; at Open: the database is in use by another
+//                       prserver, or has a schema newer than this binary.
+//   ABORTED             a lease that is no longer the job's (a stale run):
+//                       nothing was written and the caller must stop.
+//   CANCELLED           FinishJob of a job whose cancel was requested, other
+//                       than as CANCELLED: nothing was written.
+//   DATA_LOSS           stored bytes do not parse or fail their checksum.
+//   UNAVAILABLE         the database cannot be reached or stays busy; the
+//                       write did not happen, except when the connection
+//                       was lost during COMMIT (the message says so), when
+//                       it may have.
+//   RESOURCE_EXHAUSTED  the database's disk is full.
+//   INTERNAL            anything else (a bug, an unexpected database error).
 //
-// Jobs change state only through the transitions of job_lifecycle.h, each a
-// conditional write: ABORTED when a lease no longer matches (the caller's
-// run is stale), FAILED_PRECONDITION when the job is not in a state the
-// transition starts from.
+// Leases: the owner of a RUNNING job's run is (owner id, generation), set by
+// a claim, which increments the generation. Every write of the owner is
+// conditional on both, so a run that lost the job can never write. One
+// prserver per database: SQLite holds an flock on the file, PostgreSQL a
+// session advisory lock on the database, each released by the system when
+// the process (or its connection) dies; so InterruptRunningJobs at start-up
+// may re-queue every RUNNING job, none can be running elsewhere. (Several
+// replicas on one PostgreSQL database need leases that expire, renewed by a
+// heartbeat; not yet.)
+//
+// Thread safety: every method may be called from any number of threads at
+// once. Job ids increase and are never reused.
 #ifndef POLICY_REUSE_SERVER_STORE_H_
 #define POLICY_REUSE_SERVER_STORE_H_
 
 #include <cstdint>
-#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "absl/synchronization/mutex.h"
+#include "absl/time/time.h"
 #include "policyreuse/v1/policy_reuse.pb.h"
 #include "server/event_batch.h"
 #include "server/job_lifecycle.h"
@@ -40,8 +84,6 @@
 namespace policy_reuse::server {
 
 namespace pb = ::policyreuse::v1;
-
-inline constexpr int kSchemaVersion = 3;
 
 // Ids of policies that jobs learn by default ("job-{n}") are the jobs':
 // neither imports nor explicit spec.policy_id may take one.
@@ -60,48 +102,73 @@ struct PolicyFilter {
   std::map<std::string, std::string> labels;
 };
 
+struct PostgresOptions {
+  // Most connections open at once (every read and write takes one while it
+  // runs); a call beyond them waits for one to be returned.
+  int max_connections = 8;
+  // How long connecting may take before Open (or a reconnect) gives up.
+  absl::Duration connect_timeout = absl::Seconds(10);
+  // Sets synchronous_commit = on for this server's sessions (--durability
+  // full); otherwise the database's own setting holds.
+  bool synchronous_commit = false;
+};
+
 struct StoreOptions {
-  SqliteOptions sqlite;
-  // Most reader connections open at once; a read beyond them waits for one
-  // to be returned (each holds file descriptors and a page cache).
+  SqliteOptions sqlite;  // SQLite only.
+  // SQLite only: most reader connections open at once; a read beyond them
+  // waits for one to be returned (each holds file descriptors and a page
+  // cache).
   int max_readers = 8;
+  PostgresOptions postgres;  // PostgreSQL only.
 };
 
 // A canonical text form of a goal set, order-insensitive: "x,y;x,y" sorted.
 std::string GoalsKey(const pb::Task& task);
 
+// True when `db` names a PostgreSQL database (a libpq URI,
+// postgresql://... or postgres://...) rather than a SQLite file.
+bool IsPostgresUri(const std::string& db);
+
 class Store {
  public:
-  ~Store();
+  virtual ~Store() = default;
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
 
-  // Opens or creates the database, applies migrations up to kSchemaVersion,
-  // and makes sure the built-in office domain exists. FAILED_PRECONDITION
-  // when another process has the database open.
-  static absl::StatusOr<std::unique_ptr<Store>> Open(const std::string& path,
+  // Opens `db`: a libpq URI postgresql://user@host:port/dbname (PostgreSQL;
+  // the password only from PGPASSFILE or PGPASSWORD, INVALID_ARGUMENT when
+  // the URI holds one) or else the path of a SQLite file, created if
+  // missing. Applies the backend's migrations and makes sure the built-in
+  // office domain exists. FAILED_PRECONDITION when another prserver has the
+  // database open or its schema is newer than this binary knows; UNAVAILABLE
+  // when PostgreSQL cannot be reached.
+  static absl::StatusOr<std::unique_ptr<Store>> Open(const std::string& db,
                                                      const StoreOptions& options = {});
 
   // --- Domains ---
-  absl::Status CreateDomain(const pb::Domain& domain);  // name = domains/{id}
-  absl::StatusOr<pb::Domain> GetDomain(const std::string& id);
-  absl::StatusOr<Page<pb::Domain>> ListDomains(int page_size, const std::string& after);
-  absl::Status DeleteDomain(const std::string& id);
+  virtual absl::Status CreateDomain(const pb::Domain& domain) = 0;  // name = domains/{id}
+  virtual absl::StatusOr<pb::Domain> GetDomain(const std::string& id) = 0;
+  virtual absl::StatusOr<Page<pb::Domain>> ListDomains(int page_size, const std::string& after) = 0;
+  // FAILED_PRECONDITION for the built-in domain and one that policies or
+  // jobs use.
+  virtual absl::Status DeleteDomain(const std::string& id) = 0;
 
   // --- Policies ---
-  // `policy` holds BASIC metadata; `q_binary` the PRQT encoding. Ids that
+  // `policy` holds BASIC metadata; `q_binary` the PRQT encoding. The store
+  // sets the checksum (QTableChecksum of the bytes it stores). Ids that
   // start with kJobPolicyPrefix are INVALID_ARGUMENT; ids reserved by a job
   // ALREADY_EXISTS.
-  absl::Status InsertPolicy(const pb::Policy& policy, const std::string& q_binary);
-  absl::StatusOr<pb::Policy> GetPolicy(const std::string& id);
-  // The PRQT bytes, checked against the stored checksum (QTableChecksum).
-  absl::StatusOr<std::string> GetPolicyTable(const std::string& id);
-  absl::StatusOr<Page<pb::Policy>> ListPolicies(const PolicyFilter& filter, int page_size,
-                                                const std::string& after);
+  virtual absl::Status InsertPolicy(const pb::Policy& policy, const std::string& q_binary) = 0;
+  virtual absl::StatusOr<pb::Policy> GetPolicy(const std::string& id) = 0;
+  // The PRQT bytes, checked against the stored checksum (DATA_LOSS).
+  virtual absl::StatusOr<std::string> GetPolicyTable(const std::string& id) = 0;
+  virtual absl::StatusOr<Page<pb::Policy>> ListPolicies(const PolicyFilter& filter, int page_size,
+                                                        const std::string& after) = 0;
   // FAILED_PRECONDITION while a QUEUED or RUNNING job has it as a candidate.
-  absl::Status DeletePolicy(const std::string& id);
+  virtual absl::Status DeletePolicy(const std::string& id) = 0;
   // Ids of every policy of a domain, in id order.
-  absl::StatusOr<std::vector<std::string>> PolicyIdsOfDomain(const std::string& domain_id);
+  virtual absl::StatusOr<std::vector<std::string>> PolicyIdsOfDomain(
+      const std::string& domain_id) = 0;
 
   // --- Jobs (transitions: see job_lifecycle.h) ---
 
@@ -121,18 +188,19 @@ class Store {
   // naming the field for a candidate that is gone. With a request_id
   // already used, returns that job and sets `*existed` (INVALID_ARGUMENT when
   // it came with a different request).
-  absl::StatusOr<pb::Job> InsertJob(NewJob job, bool* existed);
+  virtual absl::StatusOr<pb::Job> InsertJob(NewJob job, bool* existed) = 0;
   // The job submitted with `request_id`, checked against the fingerprint as
   // InsertJob does; NOT_FOUND when none was.
-  absl::StatusOr<pb::Job> FindJobByRequestId(const std::string& request_id,
-                                             const std::string& request_fingerprint);
+  virtual absl::StatusOr<pb::Job> FindJobByRequestId(const std::string& request_id,
+                                                     const std::string& request_fingerprint) = 0;
 
   // A job row that does not parse reads as a FAILED job whose error starts
   // with "DATA_LOSS", so one corrupt row never fails a page.
-  absl::StatusOr<pb::Job> GetJob(int64_t id);
-  absl::StatusOr<Page<pb::Job>> ListJobs(pb::JobState state, int page_size,
-                                         const std::string& after);
-  absl::StatusOr<std::vector<int64_t>> JobIdsInState(pb::JobState state);
+  virtual absl::StatusOr<pb::Job> GetJob(int64_t id) = 0;
+  virtual absl::StatusOr<Page<pb::Job>> ListJobs(pb::JobState state, int page_size,
+                                                 const std::string& after) = 0;
+  // In id order.
+  virtual absl::StatusOr<std::vector<int64_t>> JobIdsInState(pb::JobState state) = 0;
 
   struct ClaimedJob {
     pb::Job job;  // As stored, now RUNNING.
@@ -145,7 +213,12 @@ class Store {
   // first claim appends the RUNNING event (sequence 2) and sets start_time.
   // FAILED_PRECONDITION when the job is no longer QUEUED; DATA_LOSS (after
   // marking the job FAILED) when its row does not parse.
-  absl::StatusOr<ClaimedJob> ClaimJob(int64_t id, const std::string& owner);
+  virtual absl::StatusOr<ClaimedJob> ClaimJob(int64_t id, const std::string& owner) = 0;
+  // claim of the oldest QUEUED job that no other transaction is claiming
+  // (PostgreSQL: SELECT ... FOR UPDATE SKIP LOCKED, so concurrent claimers
+  // never wait on each other and never get the same job); nullopt when
+  // there is none. Rows that do not parse on the way are marked FAILED.
+  virtual absl::StatusOr<std::optional<ClaimedJob>> ClaimNextJob(const std::string& owner) = 0;
   // progress: replaces the row with `job`, appends `events` and, when given,
   // replaces the checkpoint (covering events up to `checkpoint_sequence`),
   // atomically. Returns whether a cancel was requested.
@@ -153,10 +226,10 @@ class Store {
                                       const std::vector<pb::JobEvent>& events,
                                       const std::string* checkpoint = nullptr,
                                       int64_t checkpoint_sequence = 0);
-  absl::StatusOr<bool> RecordProgress(const pb::Job& job, const JobLease& lease,
-                                      const EventBatch& events,
-                                      const std::string* checkpoint = nullptr,
-                                      int64_t checkpoint_sequence = 0);
+  virtual absl::StatusOr<bool> RecordProgress(const pb::Job& job, const JobLease& lease,
+                                              const EventBatch& events,
+                                              const std::string* checkpoint = nullptr,
+                                              int64_t checkpoint_sequence = 0) = 0;
   // finish: `job` in its terminal state with its last events and, on
   // success, its learned policy (under the reserved id), atomically; the
   // checkpoint goes, and the policy id's reservation ends (the policy, if
@@ -166,51 +239,35 @@ class Store {
   absl::Status FinishJob(const pb::Job& job, const JobLease& lease,
                          const std::vector<pb::JobEvent>& events,
                          const pb::Policy* policy = nullptr, const std::string* q_binary = nullptr);
-  absl::Status FinishJob(const pb::Job& job, const JobLease& lease, const EventBatch& events,
-                         const pb::Policy* policy = nullptr, const std::string* q_binary = nullptr);
+  virtual absl::Status FinishJob(const pb::Job& job, const JobLease& lease,
+                                 const EventBatch& events, const pb::Policy* policy = nullptr,
+                                 const std::string* q_binary = nullptr) = 0;
   // interrupt: every RUNNING job goes back to QUEUED (restarts + 1) to be
   // resumed, or ends CANCELLED when its cancel was requested; rows that do
   // not parse end FAILED (data loss). Returns the ids re-queued. Only for
   // start-up, before any job runs.
-  absl::StatusOr<std::vector<int64_t>> InterruptRunningJobs();
+  virtual absl::StatusOr<std::vector<int64_t>> InterruptRunningJobs() = 0;
   // cancel: a QUEUED job ends CANCELLED at once, with its event. DATA_LOSS
   // (after marking it FAILED) when its row does not parse.
-  absl::StatusOr<pb::Job> CancelQueuedJob(int64_t id);
+  virtual absl::StatusOr<pb::Job> CancelQueuedJob(int64_t id) = 0;
   // request cancel: marks a RUNNING job so that it ends CANCELLED.
-  absl::Status RequestCancel(int64_t id);
+  virtual absl::Status RequestCancel(int64_t id) = 0;
 
   // Deletes an ended job with its events; FAILED_PRECONDITION otherwise.
-  absl::Status DeleteJob(int64_t id);
+  virtual absl::Status DeleteJob(int64_t id) = 0;
   // The stored batches holding the events after `after_sequence`, in order,
   // at most `max_rows` (the first may begin before after_sequence + 1).
   // DATA_LOSS naming the job when a row does not decode.
-  absl::StatusOr<std::vector<EventBatch>> ReadEventBatches(int64_t job_id, int64_t after_sequence,
-                                                           int max_rows);
+  virtual absl::StatusOr<std::vector<EventBatch>> ReadEventBatches(int64_t job_id,
+                                                                   int64_t after_sequence,
+                                                                   int max_rows) = 0;
   // Events with sequence > after_sequence, in order, at most `limit`.
   absl::StatusOr<std::vector<pb::JobEvent>> ReadEvents(int64_t job_id, int64_t after_sequence,
                                                        int limit);
-  absl::StatusOr<int64_t> LastSequence(int64_t job_id);
+  virtual absl::StatusOr<int64_t> LastSequence(int64_t job_id) = 0;
 
- private:
-  Store(std::string path, StoreOptions options, int lock_fd, std::unique_ptr<Connection> writer)
-      : path_(std::move(path)), options_(options), lock_fd_(lock_fd), writer_(std::move(writer)) {}
-  absl::Status Migrate() ABSL_EXCLUSIVE_LOCKS_REQUIRED(write_mu_);
-  absl::Status EnsureOfficeDomain();
-
-  // Runs `body` inside BEGIN IMMEDIATE ... COMMIT on the writer connection,
-  // rolling back when it fails.
-  absl::Status Write(const std::function<absl::Status(Connection&)>& body);
-  // Runs `body` on a pooled reader connection.
-  absl::Status Read(const std::function<absl::Status(Connection&)>& body);
-
-  const std::string path_;
-  const StoreOptions options_;
-  const int lock_fd_;  // Holds the flock on the database file; closed (unlocked) last.
-  absl::Mutex write_mu_;
-  std::unique_ptr<Connection> writer_ ABSL_GUARDED_BY(write_mu_);
-  absl::Mutex read_mu_;
-  std::vector<std::unique_ptr<Connection>> readers_ ABSL_GUARDED_BY(read_mu_);
-  int open_readers_ ABSL_GUARDED_BY(read_mu_) = 0;  // Idle in readers_ or in use.
+ protected:
+  Store() = default;
 };
 
 }  // namespace policy_reuse::server

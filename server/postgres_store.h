@@ -1,0 +1,73 @@
+// The PostgreSQL backend of the store contract (store.h), for a library
+// and a queue that outgrow one machine. Uses libpqxx (Debian's libpqxx-dev
+// 6.4), the C++ client of libpq.
+//
+// The database: a libpq URI, postgresql://user@host:port/dbname (or
+// postgres://). The password comes only from PGPASSFILE (~/.pgpass) or
+// PGPASSWORD, which libpq reads itself; a URI that holds one is refused, as
+// every local user can read a command line. Open adds what the URI does not
+// say: connect_timeout (StoreOptions.postgres), TCP keepalives, and
+// application_name "prserver host:pid" (how a second server names the
+// first in its message, and how pg_stat_activity shows this one).
+//
+// Transactions, on a pool of at most StoreOptions.postgres.max_connections
+// connections (one per transaction while it runs):
+//   - The transitions of one job (claim, progress, finish, cancel, request
+//     cancel, delete) are READ COMMITTED transactions that first lock the
+//     job's row (SELECT ... FOR UPDATE); every transaction that changes a
+//     job's rows holds that lock, so they are serialized per job and jobs
+//     never wait on each other. ClaimNextJob takes the oldest QUEUED row
+//     with FOR UPDATE SKIP LOCKED: claimers never wait on each other and
+//     never get the same job.
+//   - Library changes and submissions (domains, policies, InsertJob, the
+//     start-up recovery) are SERIALIZABLE: policy-id reservations, candidates
+//     and deletes see one order, as under SQLite's single writer.
+// A serialization failure or deadlock reported by PostgreSQL runs the
+// transaction again (with a short random backoff), as does a connection
+// found broken before COMMIT (a database restart: the pool reconnects);
+// a caller sees UNAVAILABLE only when that keeps failing. A connection lost
+// during COMMIT is UNAVAILABLE at once: the write may or may not have been
+// committed.
+//
+// One prserver per database: Open takes a session advisory lock
+// (pg_try_advisory_lock) on a connection of its own for the store's life;
+// PostgreSQL releases it when that session ends (the process exits or dies,
+// and its socket closes). A second prserver on the same database refuses to
+// start, naming the first. The lease of a run is (owner id, generation) as
+// in SQLite: every write of a run is conditional on both. The lock is what
+// makes InterruptRunningJobs at start-up safe (no other process runs jobs
+// of this database). If the database restarts, the lock session is gone:
+// the store goes on (its pool reconnects) but no longer excludes a second
+// server until it is restarted itself. Replicas sharing one database need
+// leases that expire and a heartbeat instead (not yet).
+//
+// Schema: table schema_version (one row), migrated up to
+// kPostgresSchemaVersion at Open, each migration one transaction. A database
+// with a newer version, or with prserver's tables but no schema_version, is
+// refused (FAILED_PRECONDITION). Every text key that pages are ordered by is
+// COLLATE "C", so pages come in byte order as in SQLite.
+#ifndef POLICY_REUSE_SERVER_POSTGRES_STORE_H_
+#define POLICY_REUSE_SERVER_POSTGRES_STORE_H_
+
+#include <memory>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "server/store.h"
+
+namespace policy_reuse::server {
+
+inline constexpr int kPostgresSchemaVersion = 1;
+
+// Store::Open for a PostgreSQL URI.
+absl::StatusOr<std::unique_ptr<Store>> OpenPostgresStore(const std::string& uri,
+                                                         const StoreOptions& options = {});
+
+// The URI as messages show it: postgresql://user@host:port/dbname, without
+// any password or options. INVALID_ARGUMENT when libpq cannot parse it or it
+// holds a password.
+absl::StatusOr<std::string> PostgresDisplayName(const std::string& uri);
+
+}  // namespace policy_reuse::server
+
+#endif  // POLICY_REUSE_SERVER_POSTGRES_STORE_H_

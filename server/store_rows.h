@@ -1,0 +1,80 @@
+// What both store backends do the same way, apart from SQL: how a job row
+// parses (and stands in when it does not), the guards of the lifecycle's
+// conditional writes, how an event row decodes, the idempotency check. One
+// copy, so the backends cannot drift apart. Not part of the store contract
+// (store.h): only the backends include this.
+#ifndef POLICY_REUSE_SERVER_STORE_ROWS_H_
+#define POLICY_REUSE_SERVER_STORE_ROWS_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "google/protobuf/map.h"
+#include "policyreuse/v1/policy_reuse.pb.h"
+#include "server/event_batch.h"
+#include "server/job_lifecycle.h"
+
+namespace policy_reuse::server::store_rows {
+
+namespace pb = ::policyreuse::v1;
+
+// How a row of job_event_batches holds its events.
+enum EventRowFormat : int64_t {
+  kOneEvent = 0,  // A serialized JobEvent (the rows of SQLite schema 2).
+  kBatch = 1,     // event_batch.proto's StoredEvents.
+};
+
+// The events of a stored row; DATA_LOSS when it does not decode.
+absl::StatusOr<EventBatch> DecodeEventRow(int64_t first, int64_t last, int64_t format,
+                                          const std::string& bytes);
+
+// The id of "jobs/{id}"; INTERNAL for another name.
+absl::StatusOr<int64_t> JobIdFromName(const std::string& name);
+
+// The labels as a JSON object, the form both backends filter on.
+std::string LabelsJson(const google::protobuf::Map<std::string, std::string>& labels);
+
+// The built-in office domain, created now.
+pb::Domain OfficeDomain();
+
+inline constexpr char kDataLossPrefix[] = "DATA_LOSS: ";
+
+// The stand-in for a job row that does not parse: FAILED, saying so.
+pb::Job DamagedJob(int64_t id);
+// Parses a job row's data; false when it is damaged.
+bool ParseJobData(int64_t id, const std::string& bytes, pb::Job* job);
+// A job row's data, or the FAILED stand-in.
+pb::Job ParseJobRow(int64_t id, const std::string& bytes);
+
+// The columns of a job row a transition looks at.
+struct JobRow {
+  pb::JobState state = pb::JOB_STATE_UNSPECIFIED;
+  std::string owner;
+  int64_t generation = 0;
+  bool cancel_requested = false;
+  std::string data;
+};
+
+// ABORTED unless `lease` is the current run's.
+absl::Status CheckLease(const JobRow& row, const JobLease& lease, const std::string& name);
+
+// A transition's guard: the row's state must be one it starts from, and
+// the new state one it leads to.
+absl::Status Guard(JobTransition transition, const JobRow& row, pb::JobState to,
+                   const std::string& name);
+
+// OK when a request_id's earlier job came with the same request.
+absl::Status CheckFingerprint(const pb::Job& job, const std::string& stored,
+                              const std::string& request_id, const std::string& fingerprint);
+
+// A claim's change to the job: RUNNING, and on its first run the start time
+// and the RUNNING event, which it returns.
+std::vector<pb::JobEvent> StartRun(pb::Job& job);
+
+}  // namespace policy_reuse::server::store_rows
+
+#endif  // POLICY_REUSE_SERVER_STORE_ROWS_H_
