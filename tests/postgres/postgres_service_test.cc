@@ -1,0 +1,255 @@
+// prserver on PostgreSQL (--db=postgresql://...), as a client sees it: a
+// real prserver process on a fresh database of the test cluster, driven
+// through the generated client. Submit, watch, finish, restart (graceful
+// and SIGKILL), cancel; the learned policy is the one prserver on SQLite
+// learns for the same spec, bit for bit; a server that cannot use its
+// database says why and exits.
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/postgres/pg_test_cluster.h"
+#include "tests/service/server_process.h"
+#include "tests/service/test_util.h"
+
+namespace policy_reuse::testing {
+namespace {
+
+using ::testing::HasSubstr;
+
+struct Exited {
+  int status = -1;  // As waitpid reports it.
+  std::string output;
+};
+
+// Runs prserver with `flags` until it exits (at most 30 s, then SIGKILL),
+// collecting what it prints.
+Exited RunPrserver(const std::vector<std::string>& flags) {
+  std::vector<std::string> args = {PrserverPath(), "--listen=127.0.0.1:0"};
+  args.insert(args.end(), flags.begin(), flags.end());
+  int out[2];
+  EXPECT_EQ(pipe(out), 0);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(out[1], 1);
+    dup2(out[1], 2);
+    close(out[0]);
+    close(out[1]);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  close(out[1]);
+  Exited result;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  char buffer[4096];
+  for (;;) {
+    pollfd p = {out[0], POLLIN, 0};
+    if (poll(&p, 1, 100) > 0) {
+      const ssize_t n = read(out[0], buffer, sizeof(buffer));
+      if (n <= 0) break;
+      result.output.append(buffer, static_cast<size_t>(n));
+    }
+    if (std::chrono::steady_clock::now() > deadline) {
+      ADD_FAILURE() << "prserver did not exit within 30 s";
+      kill(pid, SIGKILL);
+      break;
+    }
+  }
+  close(out[0]);
+  waitpid(pid, &result.status, 0);
+  return result;
+}
+
+void ExpectEachTrialOnce(const std::vector<pb::JobEvent>& events, int trials) {
+  std::set<int> seen;
+  for (const auto& e : events) {
+    if (e.has_trial()) {
+      EXPECT_TRUE(seen.insert(e.trial().trial()).second) << e.trial().trial();
+    }
+  }
+  EXPECT_EQ(static_cast<int>(seen.size()), trials);
+}
+
+// Slow by construction, not by the machine's speed: with gamma 0 the
+// learned values carry no path to the goal, so most trials run all H = 1000
+// steps (seconds of work in all), while the tests act after a few hundred
+// events (milliseconds).
+pb::JobSpec SlowSpec(int trials, uint64_t seed) {
+  pb::JobSpec spec = OfficeSpec(12, 15, seed);
+  spec.mutable_total_trials()->set_value(trials);
+  spec.mutable_horizon()->set_value(1000);
+  spec.mutable_gamma()->set_value(0);
+  for (int i = 1; i <= 4; ++i) spec.add_candidate_policies("policies/omega" + std::to_string(i));
+  return spec;
+}
+
+class PostgresServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    PR_REQUIRE_POSTGRES(cluster);
+    pg_ = PgDatabase::Create(cluster);
+    server_ = std::make_unique<ServerProcess>(
+        dir_.path() + "/server", std::vector<std::string>{"--db=" + pg_->uri(), "--workers=1"});
+    server_->Start();
+    stub_ = server_->NewStub();
+  }
+  void TearDown() override {
+    stub_.reset();
+    server_.reset();
+    pg_.reset();
+  }
+  void Restart() {
+    ASSERT_EQ(server_->Stop(), 0);
+    server_->Start();
+    stub_ = server_->NewStub();
+  }
+
+  TempDir dir_;
+  std::unique_ptr<PgDatabase> pg_;
+  std::unique_ptr<ServerProcess> server_;
+  std::unique_ptr<pb::PolicyReuse::Stub> stub_;
+};
+
+TEST_F(PostgresServiceTest, AJobLearnsBitForBitWhatItLearnsOnSqlite) {
+  ImportOfficeLibrary(*stub_);
+  const pb::JobSpec spec = OfficeSpec(12, 15, 21);
+  const pb::Job job = Submit(*stub_, spec);
+  EXPECT_EQ(job.name(), "jobs/1");
+  const WatchResult watched = Watch(*stub_, job.name());
+  ASSERT_TRUE(watched.status.ok()) << watched.status.error_message();
+  ExpectGapless(watched.events);
+  EXPECT_EQ(CountTrialEvents(watched.events), 2000);
+  EXPECT_EQ(watched.events.back().state_change().state(), pb::JOB_STATE_SUCCEEDED);
+  const pb::Job done = WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
+  const std::string learned = "policies/" + done.spec().policy_id();
+  EXPECT_EQ(learned, "policies/job-1");
+  const std::vector<double> on_postgres = PolicyValues(*stub_, learned);
+  ASSERT_FALSE(on_postgres.empty());
+  // A replay after the end is the same stream.
+  const WatchResult replay = Watch(*stub_, job.name());
+  ASSERT_EQ(replay.events.size(), watched.events.size());
+  for (size_t i = 0; i < replay.events.size(); ++i) {
+    ASSERT_EQ(replay.events[i].SerializeAsString(), watched.events[i].SerializeAsString()) << i;
+  }
+
+  ServerProcess sqlite(dir_.path() + "/library.db", {"--workers=1"});
+  sqlite.Start();
+  auto sqlite_stub = sqlite.NewStub();
+  ImportOfficeLibrary(*sqlite_stub);
+  const pb::Job twin = Submit(*sqlite_stub, spec);
+  WaitForState(*sqlite_stub, twin.name(), pb::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(PolicyValues(*sqlite_stub, "policies/job-1"), on_postgres);
+}
+
+TEST_F(PostgresServiceTest, RunningAndQueuedJobsFinishAfterAGracefulRestart) {
+  ImportOfficeLibrary(*stub_);
+  pb::JobSpec long_spec = SlowSpec(15000, 11);
+  long_spec.set_policy_id("long");
+  const pb::Job running = Submit(*stub_, long_spec);
+  pb::JobSpec short_spec = OfficeSpec(10, 17, 12);
+  short_spec.set_policy_id("short");
+  const pb::Job queued = Submit(*stub_, short_spec);
+
+  const WatchResult before = Watch(*stub_, running.name(), 0, 400);
+  ASSERT_EQ(before.events.size(), 400u);
+  Restart();
+
+  const pb::Job resumed = WaitForState(*stub_, running.name(), pb::JOB_STATE_SUCCEEDED);
+  ASSERT_EQ(resumed.restarts(), 1) << "the job ended before the restart; the test tested nothing";
+  EXPECT_EQ(WaitForState(*stub_, queued.name(), pb::JOB_STATE_SUCCEEDED).restarts(), 0);
+  const WatchResult all = Watch(*stub_, running.name());
+  ASSERT_TRUE(all.status.ok());
+  ExpectGapless(all.events);
+  ExpectEachTrialOnce(all.events, 15000);
+  for (size_t i = 0; i < before.events.size(); ++i) {
+    ASSERT_EQ(all.events[i].SerializeAsString(), before.events[i].SerializeAsString()) << i;
+  }
+  // The resumed job learned exactly what an uninterrupted run learns.
+  long_spec.set_policy_id("long-again");
+  const pb::Job again = Submit(*stub_, long_spec);
+  WaitForState(*stub_, again.name(), pb::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(PolicyValues(*stub_, "policies/long"), PolicyValues(*stub_, "policies/long-again"));
+}
+
+TEST_F(PostgresServiceTest, ARunningJobSurvivesACrashOfTheServer) {
+  ImportOfficeLibrary(*stub_);
+  const pb::Job job = Submit(*stub_, SlowSpec(20000, 13));
+  const WatchResult before = Watch(*stub_, job.name(), 0, 1000);
+  ASSERT_EQ(before.events.size(), 1000u);
+  server_->Kill();
+  server_->Start();
+  stub_ = server_->NewStub();
+  const WatchResult rest = Watch(*stub_, job.name(), before.events.back().sequence());
+  ASSERT_TRUE(rest.status.ok()) << rest.status.error_message();
+  ExpectGapless(rest.events, before.events.back().sequence());
+  std::vector<pb::JobEvent> all = before.events;
+  all.insert(all.end(), rest.events.begin(), rest.events.end());
+  ExpectEachTrialOnce(all, 20000);
+  EXPECT_EQ(all.back().state_change().state(), pb::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED).restarts(), 1);
+}
+
+TEST_F(PostgresServiceTest, ACancelledRunningJobEndsCancelledWithoutAPolicy) {
+  ImportOfficeLibrary(*stub_);
+  pb::JobSpec spec = SlowSpec(1000000, 14);
+  spec.set_policy_id("never");
+  const pb::Job job = Submit(*stub_, spec);
+  ASSERT_EQ(Watch(*stub_, job.name(), 0, 50).events.size(), 50u);
+  grpc::ClientContext context;
+  pb::CancelJobRequest cancel;
+  cancel.set_name(job.name());
+  pb::Job cancelled;
+  ASSERT_TRUE(stub_->CancelJob(&context, cancel, &cancelled).ok());
+  const pb::Job ended = WaitForState(*stub_, job.name(), pb::JOB_STATE_CANCELLED);
+  const WatchResult all = Watch(*stub_, job.name());
+  ExpectGapless(all.events);
+  EXPECT_EQ(all.events.back().state_change().state(), pb::JOB_STATE_CANCELLED);
+  EXPECT_EQ(all.events.back().sequence(), ended.last_sequence());
+  grpc::ClientContext get_context;
+  pb::GetPolicyRequest get;
+  get.set_name("policies/never");
+  pb::Policy policy;
+  EXPECT_EQ(stub_->GetPolicy(&get_context, get, &policy).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_F(PostgresServiceTest, ASecondServerOnTheDatabaseRefusesToStartNamingTheFirst) {
+  const Exited second = RunPrserver({"--db=" + pg_->uri()});
+  EXPECT_TRUE(WIFEXITED(second.status) && WEXITSTATUS(second.status) == 1) << second.output;
+  EXPECT_THAT(second.output, HasSubstr("is in use by another prserver (prserver "));
+  EXPECT_THAT(second.output, HasSubstr(":" + std::to_string(server_->pid()) + ","));
+}
+
+TEST_F(PostgresServiceTest, AServerThatCannotUseItsDatabaseSaysWhyAndExits) {
+  const Exited unreachable = RunPrserver({"--db=postgresql://prtest@127.0.0.1:1/nowhere"});
+  EXPECT_TRUE(WIFEXITED(unreachable.status) && WEXITSTATUS(unreachable.status) == 1)
+      << unreachable.output;
+  EXPECT_THAT(unreachable.output, HasSubstr("prserver: cannot connect to PostgreSQL at "
+                                            "postgresql://prtest@127.0.0.1:1/nowhere: "));
+
+  auto newer = PgDatabase::Create(pg_->uri().substr(0, pg_->uri().rfind('/')));
+  newer->Exec("CREATE TABLE schema_version(version INTEGER NOT NULL)");
+  newer->Exec("INSERT INTO schema_version VALUES(99)");
+  const Exited wrong = RunPrserver({"--db=" + newer->uri()});
+  EXPECT_TRUE(WIFEXITED(wrong.status) && WEXITSTATUS(wrong.status) == 1) << wrong.output;
+  EXPECT_THAT(wrong.output, HasSubstr("has schema version 99; this prserver knows up to 1. "
+                                      "Upgrade prserver."));
+
+  const Exited password = RunPrserver({"--db=postgresql://prtest:hunter2@127.0.0.1:1/nowhere"});
+  EXPECT_TRUE(WIFEXITED(password.status) && WEXITSTATUS(password.status) == 1) << password.output;
+  EXPECT_THAT(password.output, HasSubstr("PGPASSFILE"));
+  EXPECT_THAT(password.output, ::testing::Not(HasSubstr("hunter2")));
+}
+
+}  // namespace
+}  // namespace policy_reuse::testing

@@ -1,0 +1,754 @@
+// The store contract (server/store.h), every test against both backends:
+// a real SQLite file and a real PostgreSQL database (a fresh one per test,
+// on the private cluster of pg_cluster.sh). What one backend does, the
+// other must do the same way: the same states, the same error codes, the
+// same events, the same pages.
+#include <sqlite3.h>
+
+#include <atomic>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/policy_codec.h"
+#include "common/q_table.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "server/event_batch.h"
+#include "server/events.h"
+#include "server/job_lifecycle.h"
+#include "server/names.h"
+#include "server/postgres_store.h"
+#include "server/store.h"
+#include "tests/postgres/pg_test_cluster.h"
+
+namespace policy_reuse::server {
+namespace {
+
+using ::policy_reuse::testing::PgDatabase;
+using ::testing::HasSubstr;
+
+enum class Backend { kSqlite, kPostgres };
+
+pb::Domain SmallDomain(const std::string& id) {
+  pb::Domain d;
+  d.set_name("domains/" + id);
+  d.set_map_text("#####\n#...#\n#####\n");
+  d.set_width(5);
+  d.set_height(3);
+  return d;
+}
+
+std::string BackendName(const ::testing::TestParamInfo<Backend>& info) {
+  return info.param == Backend::kSqlite ? "Sqlite" : "Postgres";
+}
+
+class StoreContractTest : public ::testing::TestWithParam<Backend> {
+ protected:
+  void SetUp() override {
+    if (GetParam() == Backend::kPostgres) {
+      PR_REQUIRE_POSTGRES(cluster);
+      pg_ = PgDatabase::Create(cluster);
+      db_ = pg_->uri();
+    } else {
+      std::string tmpl = (std::filesystem::temp_directory_path() / "prcontract-XXXXXX").string();
+      dir_ = mkdtemp(tmpl.data());
+      db_ = dir_ + "/library.db";
+    }
+    Reopen();
+  }
+  void TearDown() override {
+    store_.reset();
+    pg_.reset();
+    if (!dir_.empty()) std::filesystem::remove_all(dir_);
+  }
+
+  void Reopen() {
+    store_.reset();
+    auto store = Store::Open(db_);
+    ASSERT_TRUE(store.ok()) << store.status();
+    store_ = *std::move(store);
+  }
+
+  bool postgres() const { return GetParam() == Backend::kPostgres; }
+
+  // SQL run on the database beside the store, in the backend's dialect.
+  void Raw(const std::string& sqlite_sql, const std::string& postgres_sql) {
+    if (postgres()) {
+      pg_->Exec(postgres_sql);
+      return;
+    }
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(db_.c_str(), &db), SQLITE_OK);
+    sqlite3_busy_timeout(db, 10000);
+    char* error = nullptr;
+    const int rc = sqlite3_exec(db, sqlite_sql.c_str(), nullptr, nullptr, &error);
+    EXPECT_EQ(rc, SQLITE_OK) << (error ? error : "");
+    sqlite3_free(error);
+    sqlite3_close(db);
+  }
+  void Raw(const std::string& sql) { Raw(sql, sql); }
+
+  static Store::NewJob NewJob(bool skip_library = true) {
+    Store::NewJob job;
+    job.job.set_state(pb::JOB_STATE_QUEUED);
+    job.job.mutable_spec()->set_domain("domains/office");
+    job.job.mutable_spec()->set_skip_library(skip_library);
+    job.first_event = StateEvent(pb::JOB_STATE_QUEUED, "submitted");
+    job.first_event.set_sequence(1);
+    return job;
+  }
+
+  int64_t Insert(Store::NewJob job = NewJob()) {
+    bool existed = false;
+    auto inserted = store_->InsertJob(std::move(job), &existed);
+    EXPECT_TRUE(inserted.ok()) << inserted.status();
+    if (!inserted.ok()) return 0;
+    return std::stoll(inserted->name().substr(5));
+  }
+
+  static pb::JobEvent Event(int64_t sequence) {
+    pb::JobEvent e = StateEvent(pb::JOB_STATE_RUNNING, "progress");
+    e.set_sequence(sequence);
+    return e;
+  }
+
+  static pb::Policy PolicyOf(const std::string& id, int x, int y,
+                             const std::map<std::string, std::string>& labels = {}) {
+    pb::Policy p;
+    p.set_name("policies/" + id);
+    p.set_domain("domains/office");
+    pb::Cell* goal = p.mutable_task()->add_goals();
+    goal->set_x(x);
+    goal->set_y(y);
+    for (const auto& [k, v] : labels) (*p.mutable_labels())[k] = v;
+    return p;
+  }
+
+  static std::string Table(double fill) {
+    QTable q(16);
+    for (size_t i = 0; i < q.values().size(); ++i) q.mutable_values()[i] = fill + 0.001 * i;
+    return EncodeQTableBinary(q);
+  }
+
+  static pb::Domain DomainOf(const std::string& id) { return SmallDomain(id); }
+
+  pb::Job Ended(const Store::ClaimedJob& run, pb::JobState state) {
+    pb::Job done = run.job;
+    done.set_state(state);
+    return done;
+  }
+
+  std::string dir_;
+  std::unique_ptr<PgDatabase> pg_;
+  std::string db_;
+  std::unique_ptr<Store> store_;
+};
+
+INSTANTIATE_TEST_SUITE_P(Backends, StoreContractTest,
+                         ::testing::Values(Backend::kSqlite, Backend::kPostgres), BackendName);
+
+// --- Domains ---
+
+TEST_P(StoreContractTest, DomainsAreCreatedListedInByteOrderAndDeletedOnlyWhenUnused) {
+  auto office = store_->GetDomain("office");
+  ASSERT_TRUE(office.ok()) << office.status();
+  EXPECT_TRUE(office->builtin());
+  for (const char* id : {"b", "B", "a-1", "_z", "a"}) {
+    ASSERT_TRUE(store_->CreateDomain(DomainOf(id)).ok()) << id;
+  }
+  const absl::Status again = store_->CreateDomain(DomainOf("a"));
+  EXPECT_TRUE(absl::IsAlreadyExists(again)) << again;
+  EXPECT_THAT(std::string(again.message()), HasSubstr("domains/a already exists"));
+
+  std::vector<std::string> names;
+  std::string after;
+  int pages = 0;
+  do {
+    auto page = store_->ListDomains(2, after);
+    ASSERT_TRUE(page.ok()) << page.status();
+    for (const auto& d : page->items) names.push_back(d.name());
+    after = page->next_key;
+    ++pages;
+  } while (!after.empty());
+  // Byte order, as SQLite compares text (uppercase before '_' before
+  // lowercase), whatever the PostgreSQL database's collation.
+  EXPECT_THAT(names, ::testing::ElementsAre("domains/B", "domains/_z", "domains/a", "domains/a-1",
+                                            "domains/b", "domains/office"));
+  EXPECT_EQ(pages, 3);
+
+  EXPECT_TRUE(absl::IsFailedPrecondition(store_->DeleteDomain("office")));
+  EXPECT_TRUE(absl::IsNotFound(store_->DeleteDomain("nope")));
+  EXPECT_TRUE(absl::IsNotFound(store_->GetDomain("nope").status()));
+  pb::Policy p = PolicyOf("in-b", 1, 1);
+  p.set_domain("domains/b");
+  ASSERT_TRUE(store_->InsertPolicy(p, Table(0)).ok());
+  const absl::Status used = store_->DeleteDomain("b");
+  EXPECT_TRUE(absl::IsFailedPrecondition(used)) << used;
+  EXPECT_THAT(std::string(used.message()), HasSubstr("is used by 1 policies"));
+  ASSERT_TRUE(store_->DeleteDomain("a").ok());
+  EXPECT_TRUE(absl::IsNotFound(store_->GetDomain("a").status()));
+}
+
+// --- Policies ---
+
+TEST_P(StoreContractTest, PoliciesKeepTheirBytesAndTheStoreComputesTheChecksum) {
+  pb::Policy p = PolicyOf("p1", 3, 4, {{"team", "nav"}});
+  p.set_checksum(12345);  // A caller's checksum is not trusted.
+  const std::string table = Table(0.5);
+  ASSERT_TRUE(store_->InsertPolicy(p, table).ok());
+  auto stored = store_->GetPolicy("p1");
+  ASSERT_TRUE(stored.ok()) << stored.status();
+  EXPECT_EQ(stored->checksum(), QTableChecksum(table));
+  EXPECT_EQ(stored->labels().at("team"), "nav");
+  auto bytes = store_->GetPolicyTable("p1");
+  ASSERT_TRUE(bytes.ok()) << bytes.status();
+  EXPECT_EQ(*bytes, table);
+
+  EXPECT_TRUE(absl::IsAlreadyExists(store_->InsertPolicy(p, table)));
+  EXPECT_TRUE(absl::IsInvalidArgument(store_->InsertPolicy(PolicyOf("job-7", 1, 1), table)));
+  EXPECT_TRUE(absl::IsNotFound(store_->GetPolicy("p2").status()));
+  EXPECT_TRUE(absl::IsNotFound(store_->GetPolicyTable("p2").status()));
+
+  // A table whose stored checksum no longer matches is DATA_LOSS.
+  Raw("UPDATE policies SET checksum = checksum + 1 WHERE id = 'p1'");
+  const auto damaged = store_->GetPolicyTable("p1");
+  EXPECT_TRUE(absl::IsDataLoss(damaged.status())) << damaged.status();
+  EXPECT_TRUE(absl::IsNotFound(store_->DeletePolicy("p2")));
+  ASSERT_TRUE(store_->DeletePolicy("p1").ok());
+  EXPECT_TRUE(absl::IsNotFound(store_->GetPolicy("p1").status()));
+}
+
+TEST_P(StoreContractTest, PolicyListsFilterByDomainGoalsAndLabelsAndPage) {
+  ASSERT_TRUE(store_->CreateDomain(DomainOf("maze")).ok());
+  ASSERT_TRUE(store_->InsertPolicy(PolicyOf("a", 1, 2, {{"team", "nav"}}), Table(1)).ok());
+  ASSERT_TRUE(
+      store_->InsertPolicy(PolicyOf("b", 1, 2, {{"team", "nav"}, {"v", "2"}}), Table(2)).ok());
+  ASSERT_TRUE(store_->InsertPolicy(PolicyOf("c", 5, 5, {{"team", "ops"}}), Table(3)).ok());
+  pb::Policy in_maze = PolicyOf("d", 1, 2, {{"team", "nav"}});
+  in_maze.set_domain("domains/maze");
+  ASSERT_TRUE(store_->InsertPolicy(in_maze, Table(4)).ok());
+
+  const auto ids = [&](const PolicyFilter& filter) {
+    std::vector<std::string> out;
+    std::string after;
+    do {
+      auto page = store_->ListPolicies(filter, 1, after);
+      EXPECT_TRUE(page.ok()) << page.status();
+      if (!page.ok()) break;
+      for (const auto& p : page->items) out.push_back(p.name());
+      after = page->next_key;
+    } while (!after.empty());
+    return out;
+  };
+  EXPECT_THAT(ids({}),
+              ::testing::ElementsAre("policies/a", "policies/b", "policies/c", "policies/d"));
+  EXPECT_THAT(ids({.domain_id = "office"}),
+              ::testing::ElementsAre("policies/a", "policies/b", "policies/c"));
+  pb::Task goal;
+  goal.add_goals()->set_x(1);
+  goal.mutable_goals(0)->set_y(2);
+  EXPECT_THAT(ids({.goals_key = GoalsKey(goal)}),
+              ::testing::ElementsAre("policies/a", "policies/b", "policies/d"));
+  EXPECT_THAT(ids({.domain_id = "office", .labels = {{"team", "nav"}}}),
+              ::testing::ElementsAre("policies/a", "policies/b"));
+  EXPECT_THAT(ids({.labels = {{"team", "nav"}, {"v", "2"}}}), ::testing::ElementsAre("policies/b"));
+  EXPECT_TRUE(ids({.labels = {{"team", "none"}}}).empty());
+  auto of_office = store_->PolicyIdsOfDomain("office");
+  ASSERT_TRUE(of_office.ok());
+  EXPECT_THAT(*of_office, ::testing::ElementsAre("a", "b", "c"));
+}
+
+// --- Submission ---
+
+TEST_P(StoreContractTest, SubmissionReservesThePolicyIdAndIsIdempotentByRequestId) {
+  Store::NewJob first = NewJob(/*skip_library=*/false);
+  first.request_id = "req-1";
+  first.request_fingerprint = "spec A";
+  bool existed = true;
+  auto job = store_->InsertJob(first, &existed);
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_FALSE(existed);
+  EXPECT_EQ(job->name(), "jobs/1");
+  EXPECT_EQ(job->spec().policy_id(), "job-1");
+  EXPECT_EQ(job->last_sequence(), 1);
+
+  // A retry gets the same job; another request with the id is refused.
+  auto retry = store_->InsertJob(first, &existed);
+  ASSERT_TRUE(retry.ok()) << retry.status();
+  EXPECT_TRUE(existed);
+  EXPECT_EQ(retry->name(), "jobs/1");
+  auto found = store_->FindJobByRequestId("req-1", "spec A");
+  ASSERT_TRUE(found.ok()) << found.status();
+  EXPECT_EQ(found->name(), "jobs/1");
+  Store::NewJob other = first;
+  other.request_fingerprint = "spec B";
+  EXPECT_TRUE(absl::IsInvalidArgument(store_->InsertJob(other, &existed).status()));
+  EXPECT_TRUE(absl::IsInvalidArgument(store_->FindJobByRequestId("req-1", "spec B").status()));
+  EXPECT_TRUE(absl::IsNotFound(store_->FindJobByRequestId("req-2", "spec A").status()));
+
+  // The reserved default id can be neither imported nor taken explicitly.
+  const absl::Status taken = store_->InsertPolicy(PolicyOf("job-1", 1, 1), Table(0));
+  EXPECT_TRUE(absl::IsInvalidArgument(taken)) << taken;
+  Store::NewJob named = NewJob(false);
+  named.job.mutable_spec()->set_policy_id("mine");
+  auto second = store_->InsertJob(named, &existed);
+  ASSERT_TRUE(second.ok()) << second.status();
+  EXPECT_EQ(second->name(), "jobs/2");
+  EXPECT_TRUE(absl::IsAlreadyExists(store_->InsertPolicy(PolicyOf("mine", 1, 1), Table(0))));
+  EXPECT_TRUE(absl::IsAlreadyExists(store_->InsertJob(named, &existed).status()));
+  ASSERT_TRUE(store_->InsertPolicy(PolicyOf("library", 1, 1), Table(0)).ok());
+  named.job.mutable_spec()->set_policy_id("library");
+  EXPECT_TRUE(absl::IsAlreadyExists(store_->InsertJob(named, &existed).status()));
+  named.job.mutable_spec()->set_policy_id("job-9");
+  EXPECT_TRUE(absl::IsInvalidArgument(store_->InsertJob(named, &existed).status()));
+
+  // A vanished candidate is NOT_FOUND naming the field, and uses no id.
+  Store::NewJob with_candidate = NewJob();
+  with_candidate.job.mutable_spec()->add_candidate_policies("policies/library");
+  with_candidate.job.mutable_spec()->add_candidate_policies("policies/gone");
+  const auto missing = store_->InsertJob(with_candidate, &existed);
+  EXPECT_TRUE(absl::IsNotFound(missing.status())) << missing.status();
+  EXPECT_THAT(std::string(missing.status().message()), HasSubstr("spec.candidate_policies[1]"));
+  with_candidate.job.mutable_spec()->mutable_candidate_policies()->RemoveLast();
+  auto third = store_->InsertJob(with_candidate, &existed);
+  ASSERT_TRUE(third.ok()) << third.status();
+  EXPECT_EQ(third->name(), "jobs/3");
+  // A candidate of a queued job cannot be deleted.
+  const absl::Status held = store_->DeletePolicy("library");
+  EXPECT_TRUE(absl::IsFailedPrecondition(held)) << held;
+  EXPECT_THAT(std::string(held.message()), HasSubstr("jobs/3"));
+  ASSERT_TRUE(store_->CancelQueuedJob(3).ok());
+  EXPECT_TRUE(store_->DeletePolicy("library").ok());
+}
+
+TEST_P(StoreContractTest, ConcurrentRetriesOfOneRequestMakeOneJob) {
+  constexpr int kThreads = 8;
+  std::vector<std::thread> threads;
+  std::vector<std::string> names(kThreads);
+  std::atomic<int> created{0};
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      Store::NewJob job = NewJob(false);
+      job.request_id = "same";
+      job.request_fingerprint = "spec";
+      bool existed = false;
+      auto inserted = store_->InsertJob(job, &existed);
+      EXPECT_TRUE(inserted.ok()) << inserted.status();
+      if (!inserted.ok()) return;
+      names[t] = inserted->name();
+      if (!existed) ++created;
+    });
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(created.load(), 1);
+  for (const auto& n : names) EXPECT_EQ(n, "jobs/1");
+  auto all = store_->JobIdsInState(pb::JOB_STATE_QUEUED);
+  ASSERT_TRUE(all.ok());
+  EXPECT_THAT(*all, ::testing::ElementsAre(1));
+}
+
+TEST_P(StoreContractTest, AnImportAndASubmissionRacingForOneIdHaveOneWinner) {
+  for (int round = 0; round < 10; ++round) {
+    const std::string id = "contested-" + std::to_string(round);
+    absl::Status imported;
+    absl::Status submitted;
+    std::thread a([&] { imported = store_->InsertPolicy(PolicyOf(id, 1, 1), Table(0)); });
+    std::thread b([&] {
+      Store::NewJob job = NewJob(false);
+      job.job.mutable_spec()->set_policy_id(id);
+      bool existed = false;
+      submitted = store_->InsertJob(job, &existed).status();
+    });
+    a.join();
+    b.join();
+    EXPECT_NE(imported.ok(), submitted.ok()) << round << ": " << imported << " / " << submitted;
+    EXPECT_TRUE(imported.ok() || absl::IsAlreadyExists(imported)) << imported;
+    EXPECT_TRUE(submitted.ok() || absl::IsAlreadyExists(submitted)) << submitted;
+  }
+}
+
+// --- The lifecycle ---
+
+TEST_P(StoreContractTest, AStaleRunCanNeverWrite) {
+  const int64_t id = Insert();
+  auto first = store_->ClaimJob(id, "a");
+  ASSERT_TRUE(first.ok()) << first.status();
+  EXPECT_EQ(first->lease.generation, 1);
+  EXPECT_EQ(first->last_sequence, 2);  // QUEUED, then RUNNING.
+  EXPECT_TRUE(first->job.has_start_time());
+  EXPECT_FALSE(first->checkpoint.has_value());
+  EXPECT_TRUE(absl::IsFailedPrecondition(store_->ClaimJob(id, "b").status()));
+  ASSERT_TRUE(store_->InterruptRunningJobs().ok());
+  auto second = store_->ClaimJob(id, "b");
+  ASSERT_TRUE(second.ok()) << second.status();
+  EXPECT_EQ(second->lease.generation, 2);
+  EXPECT_EQ(second->job.restarts(), 1);
+  EXPECT_EQ(second->last_sequence, 2);  // A second claim adds no event.
+
+  const auto stale = store_->RecordProgress(first->job, first->lease, {Event(3)});
+  EXPECT_TRUE(absl::IsAborted(stale.status())) << stale.status();
+  ASSERT_TRUE(store_->RecordProgress(second->job, second->lease, {Event(3)}).ok());
+  pb::Job done = Ended(*second, pb::JOB_STATE_SUCCEEDED);
+  pb::JobEvent end = StateEvent(pb::JOB_STATE_SUCCEEDED, "");
+  end.set_sequence(4);
+  ASSERT_TRUE(store_->FinishJob(done, second->lease, {end}).ok());
+  EXPECT_TRUE(
+      absl::IsAborted(store_->FinishJob(Ended(*first, pb::JOB_STATE_FAILED), first->lease, {})));
+  EXPECT_TRUE(absl::IsFailedPrecondition(store_->FinishJob(done, second->lease, {})));
+  auto stored = store_->GetJob(id);
+  ASSERT_TRUE(stored.ok());
+  EXPECT_EQ(stored->state(), pb::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(*store_->LastSequence(id), 4);
+  EXPECT_TRUE(absl::IsNotFound(store_->ClaimJob(99, "a").status()));
+}
+
+TEST_P(StoreContractTest, ProgressStoresEventBatchesAndTheCheckpointTogether) {
+  const int64_t id = Insert();
+  auto run = store_->ClaimJob(id, "a");
+  ASSERT_TRUE(run.ok()) << run.status();
+  EventBatch batch(3, 100);
+  double sum = 0;
+  for (int t = 1; t <= 100; ++t) {
+    EventBatch::Trial trial;
+    trial.phase = pb::PHASE_REUSE;
+    trial.trial = t;
+    trial.phase_trial = t;
+    trial.total_trials = 100;
+    trial.gain = 0.01 * t;
+    trial.gain_sum_before = sum;
+    sum += trial.gain;
+    trial.steps = t;
+    trial.reached_goal = t % 2 == 0;
+    trial.time_micros = 1700000000000000 + t;
+    batch.AppendTrial(trial);
+  }
+  pb::Job job = run->job;
+  job.set_last_sequence(batch.last_sequence());
+  const std::string checkpoint = "checkpoint at 102";
+  auto cancel = store_->RecordProgress(job, run->lease, batch, &checkpoint, 102);
+  ASSERT_TRUE(cancel.ok()) << cancel.status();
+  EXPECT_FALSE(*cancel);
+  EXPECT_EQ(*store_->LastSequence(id), 102);
+
+  auto events = store_->ReadEvents(id, 0, 1000);
+  ASSERT_TRUE(events.ok()) << events.status();
+  ASSERT_EQ(events->size(), 102u);
+  for (size_t i = 0; i < events->size(); ++i) {
+    EXPECT_EQ((*events)[i].sequence(), static_cast<int64_t>(i) + 1);
+    EXPECT_EQ((*events)[i].job(), JobName(id));
+  }
+  EXPECT_EQ((*events)[51].trial().trial(), 50);
+  EXPECT_DOUBLE_EQ((*events)[51].trial().gain(), 0.5);
+  // From the middle of a batch, and a bounded count.
+  auto tail = store_->ReadEvents(id, 60, 5);
+  ASSERT_TRUE(tail.ok());
+  ASSERT_EQ(tail->size(), 5u);
+  EXPECT_EQ((*tail)[0].sequence(), 61);
+  EXPECT_EQ((*tail)[0].SerializeAsString(), (*events)[60].SerializeAsString());
+  auto rows = store_->ReadEventBatches(id, 60, 10);
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(rows->size(), 1u);
+  EXPECT_EQ((*rows)[0].first_sequence(), 3);
+  EXPECT_EQ((*rows)[0].last_sequence(), 102);
+
+  // The next claim resumes from the checkpoint.
+  ASSERT_TRUE(store_->InterruptRunningJobs().ok());
+  auto resumed = store_->ClaimJob(id, "b");
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  ASSERT_TRUE(resumed->checkpoint.has_value());
+  EXPECT_EQ(*resumed->checkpoint, checkpoint);
+  EXPECT_EQ(resumed->last_sequence, 102);
+  EXPECT_EQ(resumed->job.last_sequence(), 102);
+  // A progress that would store an event a second time is refused as a
+  // whole: nothing of it is written.
+  pb::Job moved = resumed->job;
+  moved.set_last_sequence(102);
+  moved.mutable_progress()->set_trials_done(77);
+  const auto twice = store_->RecordProgress(moved, resumed->lease, {Event(102)});
+  EXPECT_TRUE(absl::IsAlreadyExists(twice.status())) << twice.status();
+  EXPECT_EQ(*store_->LastSequence(id), 102);
+  EXPECT_EQ(store_->GetJob(id)->progress().trials_done(), 0);
+}
+
+TEST_P(StoreContractTest, AFinishIsOneTransactionWithItsPolicy) {
+  Store::NewJob in = NewJob(false);
+  in.job.mutable_spec()->set_policy_id("learned");
+  const int64_t id = Insert(in);
+  auto run = store_->ClaimJob(id, "a");
+  ASSERT_TRUE(run.ok()) << run.status();
+  const std::string table = Table(0.25);
+  const pb::Policy policy = PolicyOf("learned", 12, 15);
+  pb::JobEvent end = StateEvent(pb::JOB_STATE_SUCCEEDED, "");
+  end.set_sequence(3);
+  pb::Job done = Ended(*run, pb::JOB_STATE_SUCCEEDED);
+  done.set_last_sequence(3);
+
+  // The policy cannot be stored (a row of that name appeared behind the
+  // store's back): nothing of the finish is, the job stays RUNNING.
+  Raw("INSERT INTO policies(id, domain_id, goals_key, labels, meta, q_table, checksum) "
+      "VALUES('learned', 'office', '', '{}', x'', x'', 0)",
+      "INSERT INTO policies(id, domain_id, goals_key, labels, meta, q_table, checksum) "
+      "VALUES('learned', 'office', '', '{}', '', '', 0)");
+  const absl::Status clash = store_->FinishJob(done, run->lease, {end}, &policy, &table);
+  EXPECT_TRUE(absl::IsAlreadyExists(clash)) << clash;
+  EXPECT_EQ(store_->GetJob(id)->state(), pb::JOB_STATE_RUNNING);
+  EXPECT_EQ(*store_->LastSequence(id), 2);
+  Raw("DELETE FROM policies WHERE id = 'learned'");
+
+  ASSERT_TRUE(store_->FinishJob(done, run->lease, {end}, &policy, &table).ok());
+  EXPECT_EQ(store_->GetJob(id)->state(), pb::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(*store_->GetPolicyTable("learned"), table);
+  EXPECT_EQ(*store_->LastSequence(id), 3);
+  // The reservation ended with the job: the id is the policy's now, and
+  // free again once the policy is deleted.
+  ASSERT_TRUE(store_->DeletePolicy("learned").ok());
+  EXPECT_TRUE(store_->InsertPolicy(policy, table).ok());
+  // An ended job can be deleted, with its events; an active one cannot.
+  const int64_t active = Insert();
+  EXPECT_TRUE(absl::IsFailedPrecondition(store_->DeleteJob(active)));
+  ASSERT_TRUE(store_->DeleteJob(id).ok());
+  EXPECT_TRUE(absl::IsNotFound(store_->GetJob(id).status()));
+  EXPECT_TRUE(store_->ReadEvents(id, 0, 10)->empty());
+  EXPECT_TRUE(absl::IsNotFound(store_->DeleteJob(id)));
+}
+
+TEST_P(StoreContractTest, CancelsEndQueuedJobsAtOnceAndRunningOnesOnlyCancelled) {
+  const int64_t queued = Insert();
+  auto cancelled = store_->CancelQueuedJob(queued);
+  ASSERT_TRUE(cancelled.ok()) << cancelled.status();
+  EXPECT_EQ(cancelled->state(), pb::JOB_STATE_CANCELLED);
+  EXPECT_EQ(cancelled->last_sequence(), 2);
+  auto events = store_->ReadEvents(queued, 0, 10);
+  ASSERT_TRUE(events.ok());
+  ASSERT_EQ(events->size(), 2u);
+  EXPECT_EQ(events->back().state_change().state(), pb::JOB_STATE_CANCELLED);
+  EXPECT_TRUE(absl::IsFailedPrecondition(store_->CancelQueuedJob(queued).status()));
+  EXPECT_TRUE(absl::IsFailedPrecondition(store_->ClaimJob(queued, "a").status()));
+  EXPECT_TRUE(absl::IsFailedPrecondition(store_->RequestCancel(queued)));
+
+  const int64_t running = Insert();
+  auto run = store_->ClaimJob(running, "a");
+  ASSERT_TRUE(run.ok());
+  EXPECT_TRUE(absl::IsFailedPrecondition(store_->CancelQueuedJob(running).status()));
+  ASSERT_TRUE(store_->RequestCancel(running).ok());
+  auto told = store_->RecordProgress(run->job, run->lease, std::vector<pb::JobEvent>{});
+  ASSERT_TRUE(told.ok());
+  EXPECT_TRUE(*told);
+  EXPECT_TRUE(
+      absl::IsCancelled(store_->FinishJob(Ended(*run, pb::JOB_STATE_SUCCEEDED), run->lease, {})));
+  EXPECT_TRUE(
+      absl::IsCancelled(store_->FinishJob(Ended(*run, pb::JOB_STATE_FAILED), run->lease, {})));
+  ASSERT_TRUE(store_->FinishJob(Ended(*run, pb::JOB_STATE_CANCELLED), run->lease, {}).ok());
+  EXPECT_TRUE(absl::IsFailedPrecondition(store_->RequestCancel(running)));
+  EXPECT_TRUE(absl::IsNotFound(store_->RequestCancel(99)));
+  EXPECT_TRUE(absl::IsNotFound(store_->CancelQueuedJob(99).status()));
+}
+
+TEST_P(StoreContractTest, RecoveryRequeuesRunningJobsAndEndsCancelledOnes) {
+  const int64_t resumed = Insert();
+  const int64_t cancelled = Insert();
+  const int64_t waiting = Insert();
+  ASSERT_TRUE(store_->ClaimJob(resumed, "a").ok());
+  ASSERT_TRUE(store_->ClaimJob(cancelled, "a").ok());
+  ASSERT_TRUE(store_->RequestCancel(cancelled).ok());
+  store_.reset();  // The server stops (or dies) with both running.
+  Reopen();
+  auto requeued = store_->InterruptRunningJobs();
+  ASSERT_TRUE(requeued.ok()) << requeued.status();
+  EXPECT_THAT(*requeued, ::testing::ElementsAre(resumed));
+  auto job = store_->GetJob(resumed);
+  EXPECT_EQ(job->state(), pb::JOB_STATE_QUEUED);
+  EXPECT_EQ(job->restarts(), 1);
+  auto ended = store_->GetJob(cancelled);
+  EXPECT_EQ(ended->state(), pb::JOB_STATE_CANCELLED);
+  auto events = store_->ReadEvents(cancelled, 0, 10);
+  ASSERT_TRUE(events.ok());
+  EXPECT_EQ(events->back().state_change().state(), pb::JOB_STATE_CANCELLED);
+  EXPECT_EQ(events->back().sequence(), ended->last_sequence());
+  EXPECT_THAT(*store_->JobIdsInState(pb::JOB_STATE_QUEUED),
+              ::testing::ElementsAre(resumed, waiting));
+}
+
+TEST_P(StoreContractTest, ADamagedJobRowReadsAsFailedAndIsMarkedSoWhenClaimed) {
+  const int64_t good = Insert();
+  const int64_t bad = Insert();
+  Raw("UPDATE jobs SET data = x'ffff01' WHERE id = " + std::to_string(bad),
+      "UPDATE jobs SET data = '\\xffff01'::bytea WHERE id = " + std::to_string(bad));
+  auto read = store_->GetJob(bad);
+  ASSERT_TRUE(read.ok()) << read.status();
+  EXPECT_EQ(read->state(), pb::JOB_STATE_FAILED);
+  EXPECT_EQ(read->error().code(), static_cast<int>(absl::StatusCode::kDataLoss));
+  auto page = store_->ListJobs(pb::JOB_STATE_UNSPECIFIED, 10, "");
+  ASSERT_TRUE(page.ok()) << page.status();
+  ASSERT_EQ(page->items.size(), 2u);
+  EXPECT_EQ(page->items[0].state(), pb::JOB_STATE_QUEUED);
+  EXPECT_EQ(page->items[1].state(), pb::JOB_STATE_FAILED);
+  EXPECT_TRUE(absl::IsInvalidArgument(
+      store_->ListJobs(pb::JOB_STATE_UNSPECIFIED, 10, "not a key").status()));
+
+  const auto claim = store_->ClaimJob(bad, "a");
+  EXPECT_TRUE(absl::IsDataLoss(claim.status())) << claim.status();
+  // Marked FAILED in the store, with its terminal event; the bytes kept.
+  EXPECT_THAT(*store_->JobIdsInState(pb::JOB_STATE_FAILED), ::testing::ElementsAre(bad));
+  auto events = store_->ReadEvents(bad, 0, 10);
+  ASSERT_TRUE(events.ok());
+  ASSERT_EQ(events->size(), 2u);
+  EXPECT_EQ(events->back().state_change().state(), pb::JOB_STATE_FAILED);
+  EXPECT_THAT(events->back().state_change().reason(), HasSubstr("DATA_LOSS"));
+  EXPECT_TRUE(store_->ClaimJob(good, "a").ok());
+}
+
+TEST_P(StoreContractTest, ClaimNextTakesTheOldestQueuedJobAndSkipsDamagedOnes) {
+  auto none = store_->ClaimNextJob("a");
+  ASSERT_TRUE(none.ok()) << none.status();
+  EXPECT_FALSE(none->has_value());
+  const int64_t first = Insert();
+  const int64_t damaged = Insert();
+  const int64_t third = Insert();
+  Raw("UPDATE jobs SET data = x'ff' WHERE id = " + std::to_string(damaged),
+      "UPDATE jobs SET data = '\\xff'::bytea WHERE id = " + std::to_string(damaged));
+  std::vector<int64_t> order;
+  for (int i = 0; i < 3; ++i) {
+    auto next = store_->ClaimNextJob("a");
+    ASSERT_TRUE(next.ok()) << next.status();
+    if (!next->has_value()) break;
+    EXPECT_EQ((*next)->job.state(), pb::JOB_STATE_RUNNING);
+    EXPECT_EQ((*next)->lease.owner, "a");
+    order.push_back(std::stoll((*next)->job.name().substr(5)));
+  }
+  EXPECT_THAT(order, ::testing::ElementsAre(first, third));
+  EXPECT_EQ(store_->GetJob(damaged)->state(), pb::JOB_STATE_FAILED);
+}
+
+TEST_P(StoreContractTest, ConcurrentClaimersGetEveryJobExactlyOnce) {
+  constexpr int kJobs = 60;
+  constexpr int kClaimers = 4;
+  for (int i = 0; i < kJobs; ++i) Insert();
+  std::vector<std::vector<int64_t>> claimed(kClaimers);
+  std::vector<std::thread> threads;
+  for (int c = 0; c < kClaimers; ++c) {
+    threads.emplace_back([&, c] {
+      const std::string owner = "claimer-" + std::to_string(c);
+      for (;;) {
+        auto next = store_->ClaimNextJob(owner);
+        EXPECT_TRUE(next.ok()) << next.status();
+        if (!next.ok() || !next->has_value()) return;
+        const int64_t id = std::stoll((*next)->job.name().substr(5));
+        claimed[c].push_back(id);
+        // The claimer owns it: its progress is accepted.
+        EXPECT_TRUE(store_->RecordProgress((*next)->job, (*next)->lease, {Event(3)}).ok());
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  std::multiset<int64_t> all;
+  for (const auto& ids : claimed) all.insert(ids.begin(), ids.end());
+  EXPECT_EQ(all.size(), static_cast<size_t>(kJobs));
+  for (int64_t id = 1; id <= kJobs; ++id) EXPECT_EQ(all.count(id), 1u) << id;
+  EXPECT_THAT(*store_->JobIdsInState(pb::JOB_STATE_QUEUED), ::testing::IsEmpty());
+}
+
+// --- Opening ---
+
+TEST_P(StoreContractTest, EverythingSurvivesAReopen) {
+  ASSERT_TRUE(store_->CreateDomain(DomainOf("kept")).ok());
+  ASSERT_TRUE(store_->InsertPolicy(PolicyOf("kept", 2, 2), Table(7)).ok());
+  const int64_t id = Insert();
+  Reopen();
+  EXPECT_TRUE(store_->GetDomain("kept").ok());
+  EXPECT_EQ(*store_->GetPolicyTable("kept"), Table(7));
+  EXPECT_EQ(store_->GetJob(id)->state(), pb::JOB_STATE_QUEUED);
+  EXPECT_EQ(Insert(), id + 1);  // Ids go on; none is reused.
+}
+
+TEST_P(StoreContractTest, ASecondServerOnTheSameDatabaseIsRefused) {
+  auto second = Store::Open(db_);
+  ASSERT_FALSE(second.ok());
+  EXPECT_EQ(second.status().code(), absl::StatusCode::kFailedPrecondition) << second.status();
+  EXPECT_THAT(std::string(second.status().message()), HasSubstr("in use by another prserver"));
+  if (postgres()) {
+    // Named by the first's application_name, "prserver host:pid".
+    EXPECT_THAT(std::string(second.status().message()), HasSubstr(":" + std::to_string(getpid())));
+  }
+  store_.reset();  // Released with the store.
+  EXPECT_TRUE(Store::Open(db_).ok());
+}
+
+TEST_P(StoreContractTest, ASchemaNewerThanTheBinaryIsRefused) {
+  store_.reset();
+  Raw("PRAGMA user_version = 99", "UPDATE schema_version SET version = 99");
+  auto opened = Store::Open(db_);
+  ASSERT_FALSE(opened.ok());
+  EXPECT_EQ(opened.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(opened.status().message()), HasSubstr("has schema version 99"));
+  EXPECT_THAT(std::string(opened.status().message()), HasSubstr("Upgrade prserver"));
+}
+
+// --- PostgreSQL only ---
+
+class PostgresStoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    PR_REQUIRE_POSTGRES(cluster);
+    cluster_ = cluster;
+    pg_ = PgDatabase::Create(cluster);
+  }
+  std::string cluster_;
+  std::unique_ptr<PgDatabase> pg_;
+};
+
+TEST_F(PostgresStoreTest, APasswordInTheUriIsRefused) {
+  const std::string with_password = "postgresql://prtest:secret@" + cluster_.substr(20) + "/x";
+  auto opened = Store::Open(with_password);
+  ASSERT_FALSE(opened.ok());
+  EXPECT_TRUE(absl::IsInvalidArgument(opened.status())) << opened.status();
+  EXPECT_THAT(std::string(opened.status().message()), HasSubstr("PGPASSFILE"));
+  EXPECT_THAT(std::string(opened.status().message()), ::testing::Not(HasSubstr("secret")));
+  EXPECT_TRUE(absl::IsInvalidArgument(Store::Open(pg_->uri() + "?password=secret").status()));
+}
+
+TEST_F(PostgresStoreTest, AnUnreachableDatabaseIsUnavailableNamingIt) {
+  // A port nothing listens on: the cluster's, plus one, is free or not
+  // PostgreSQL's; a closed loopback port answers at once.
+  const std::string uri = "postgresql://prtest@127.0.0.1:1/nowhere";
+  auto opened = Store::Open(uri);
+  ASSERT_FALSE(opened.ok());
+  EXPECT_TRUE(absl::IsUnavailable(opened.status())) << opened.status();
+  EXPECT_THAT(std::string(opened.status().message()),
+              HasSubstr("cannot connect to PostgreSQL at postgresql://prtest@127.0.0.1:1/nowhere"));
+  // A database that does not exist on a reachable server.
+  auto missing = Store::Open(cluster_ + "/no_such_database");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_TRUE(absl::IsUnavailable(missing.status())) << missing.status();
+  EXPECT_THAT(std::string(missing.status().message()), HasSubstr("no_such_database"));
+}
+
+TEST_F(PostgresStoreTest, ADatabaseOfSomethingElseIsRefused) {
+  pg_->Exec("CREATE TABLE jobs(id INTEGER)");
+  auto opened = Store::Open(pg_->uri());
+  ASSERT_FALSE(opened.ok());
+  EXPECT_TRUE(absl::IsFailedPrecondition(opened.status())) << opened.status();
+  EXPECT_THAT(std::string(opened.status().message()), HasSubstr("not a prserver database"));
+}
+
+TEST_F(PostgresStoreTest, TheStoreReconnectsWhenItsSessionsAreKilled) {
+  auto store = Store::Open(pg_->uri());
+  ASSERT_TRUE(store.ok()) << store.status();
+  ASSERT_TRUE((*store)->CreateDomain(SmallDomain("before")).ok());
+  // Every session of the store ends, as in a database restart.
+  EXPECT_EQ(pg_->Query("SELECT COUNT(*) FROM (SELECT pg_terminate_backend(pid) FROM "
+                       "pg_stat_activity WHERE datname = current_database() AND pid <> "
+                       "pg_backend_pid()) AS killed"),
+            "2");  // The lock's session and the pool's one.
+  EXPECT_TRUE((*store)->CreateDomain(SmallDomain("after")).ok());
+  EXPECT_TRUE((*store)->GetDomain("before").ok());
+  EXPECT_EQ(pg_->Query("SELECT version FROM schema_version"),
+            std::to_string(kPostgresSchemaVersion));
+}
+
+}  // namespace
+}  // namespace policy_reuse::server
