@@ -9,6 +9,10 @@ packages=(
   libabsl-dev libsqlite3-dev sqlite3 nlohmann-json3-dev libcli11-dev libpcg-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-grpcio python3-grpc-tools
+  # The PostgreSQL backend (--db=postgresql://...): libpqxx and libpq to
+  # build it, the server for the tests' private cluster
+  # (tests/postgres/pg_cluster.sh).
+  libpqxx-dev libpq-dev postgresql
   # deploy/sanitize.sh and deploy/fuzz.sh: clang with libFuzzer and the
   # sanitizer runtimes; llvm-14 for llvm-symbolizer (readable reports).
   clang-14 libclang-rt-14-dev llvm-14
