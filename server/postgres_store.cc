@@ -116,7 +116,7 @@ std::string Trimmed(const char* message) {
 
 // The status for an error the database reported (SQLSTATE classes).
 absl::Status FromSqlError(const pqxx::sql_error& e) {
-  const std::string state = e.sqlstate();
+  const std::string& state = e.sqlstate();
   const std::string message = absl::StrCat("PostgreSQL: ", Trimmed(e.what()));
   if (state == "23505") return absl::AlreadyExistsError(message);
   if (absl::StartsWith(state, "23")) return absl::FailedPreconditionError(message);
@@ -274,6 +274,7 @@ std::vector<int64_t> IdsInState(Tx& tx, pb::JobState state, bool lock) {
   const pqxx::result r = tx.exec_params(
       absl::StrCat("SELECT id FROM jobs WHERE state = $1 ORDER BY id", lock ? " FOR UPDATE" : ""),
       static_cast<int>(state));
+  ids.reserve(r.size());
   for (const auto& row : r) ids.push_back(row[0].as<int64_t>());
   return ids;
 }
@@ -375,6 +376,21 @@ absl::Status ClaimInTransaction(Tx& tx, int64_t id, const std::string& owner,
   return absl::OkStatus();
 }
 
+// Whether job `id` is RUNNING under `lease`.
+bool HoldsLease(Tx& tx, int64_t id, const JobLease& lease) {
+  return !tx.exec_params(
+                "SELECT 1 FROM jobs WHERE id = $1 AND owner = $2 AND generation = $3 AND state = "
+                "$4",
+                id, lease.owner, lease.generation, static_cast<int>(pb::JOB_STATE_RUNNING))
+              .empty();
+}
+
+bool JobInState(Tx& tx, int64_t id, pb::JobState state) {
+  return !tx.exec_params("SELECT 1 FROM jobs WHERE id = $1 AND state = $2", id,
+                         static_cast<int>(state))
+              .empty();
+}
+
 absl::StatusOr<std::pair<pb::Job, std::string>> JobOfRequest(Tx& tx,
                                                              const std::string& request_id) {
   const pqxx::result r = tx.exec_params(
@@ -439,13 +455,21 @@ class PostgresStore final : public Store {
   };
   using Body = std::function<absl::Status(Tx&)>;
 
+  // Tells, on a new connection, whether a transaction whose COMMIT was in
+  // doubt (the connection was lost before its answer) was committed.
+  using CommitCheck = std::function<bool(Tx&)>;
+
   // Runs `body` in a transaction of `isolation` on a pooled connection,
   // committing when it returns OK and rolling back otherwise; again after a
   // serialization failure, a deadlock or a broken connection (see the
   // header). `body` may run more than once: it must set its outputs afresh.
-  absl::Status Run(Isolation isolation, const Body& body);
+  // With `committed`, a COMMIT in doubt is resolved by asking it (OK when it
+  // was committed, `body` again when not); without, it is UNAVAILABLE.
+  absl::Status Run(Isolation isolation, const Body& body, const CommitCheck* committed = nullptr);
   absl::Status Write(const Body& body) { return Run(Isolation::kSerializable, body); }
-  absl::Status WriteJob(const Body& body) { return Run(Isolation::kPerJob, body); }
+  absl::Status WriteJob(const Body& body, const CommitCheck* committed = nullptr) {
+    return Run(Isolation::kPerJob, body, committed);
+  }
   absl::Status Read(const Body& body) { return Run(Isolation::kRead, body); }
 
   absl::StatusOr<std::unique_ptr<pqxx::connection>> Connect();
@@ -514,9 +538,11 @@ void PostgresStore::Release(std::unique_ptr<pqxx::connection> conn) {
   idle_.push_back(std::move(conn));
 }
 
-absl::Status PostgresStore::Run(Isolation isolation, const Body& body) {
+absl::Status PostgresStore::Run(Isolation isolation, const Body& body,
+                                const CommitCheck* committed) {
   const absl::Time deadline = absl::Now() + kRetryWindow;
   absl::BitGen random;
+  bool in_doubt = false;  // The last attempt's COMMIT may have happened.
   for (int attempt = 1;; ++attempt) {
     absl::Status s;
     bool retry = false;
@@ -526,6 +552,16 @@ absl::Status PostgresStore::Run(Isolation isolation, const Body& body) {
       retry = true;
     } else {
       try {
+        if (in_doubt) {
+          // Learn the last attempt's outcome first; run `body` again only
+          // if it did not commit.
+          pqxx::nontransaction check(**conn);
+          if ((*committed)(check)) {
+            Release(*std::move(conn));
+            return absl::OkStatus();
+          }
+          in_doubt = false;
+        }
         const auto run = [&](auto&& tx) {
           absl::Status result = body(tx);
           if (result.ok()) {
@@ -552,6 +588,7 @@ absl::Status PostgresStore::Run(Isolation isolation, const Body& body) {
                          " was lost during COMMIT; the write may or may not have been committed: ",
                          Trimmed(e.what())));
         (*conn)->disconnect();
+        in_doubt = retry = committed != nullptr;
       } catch (const pqxx::broken_connection& e) {
         s = absl::UnavailableError(absl::StrCat("lost the connection to PostgreSQL at ",
                                                 uri_.display, ": ", Trimmed(e.what())));
@@ -982,10 +1019,15 @@ absl::StatusOr<std::vector<int64_t>> PostgresStore::JobIdsInState(pb::JobState s
 absl::StatusOr<Store::ClaimedJob> PostgresStore::ClaimJob(int64_t id, const std::string& owner) {
   ClaimedJob claimed;
   bool damaged = false;
-  absl::Status s = WriteJob([&](Tx& tx) {
-    damaged = false;
-    return ClaimInTransaction(tx, id, owner, &claimed, &damaged);
-  });
+  const CommitCheck committed = [&](Tx& tx) {
+    return damaged ? JobInState(tx, id, pb::JOB_STATE_FAILED) : HoldsLease(tx, id, claimed.lease);
+  };
+  absl::Status s = WriteJob(
+      [&](Tx& tx) {
+        damaged = false;
+        return ClaimInTransaction(tx, id, owner, &claimed, &damaged);
+      },
+      &committed);
   if (!s.ok()) return s;
   if (damaged) return absl::DataLossError(absl::StrCat(JobName(id), " does not parse"));
   return claimed;
@@ -994,27 +1036,36 @@ absl::StatusOr<Store::ClaimedJob> PostgresStore::ClaimJob(int64_t id, const std:
 absl::StatusOr<std::optional<Store::ClaimedJob>> PostgresStore::ClaimNextJob(
     const std::string& owner) {
   std::optional<ClaimedJob> claimed;
-  absl::Status s = WriteJob([&](Tx& tx) -> absl::Status {
-    claimed.reset();
-    for (;;) {
-      // The oldest QUEUED row no other transaction holds: concurrent
-      // claimers each take another one, without waiting.
-      const pqxx::result next = tx.exec_params(
-          "SELECT id FROM jobs WHERE state = $1 ORDER BY id LIMIT 1 FOR UPDATE SKIP LOCKED",
-          static_cast<int>(pb::JOB_STATE_QUEUED));
-      if (next.empty()) return absl::OkStatus();
-      ClaimedJob job;
-      bool damaged = false;
-      if (auto c = ClaimInTransaction(tx, next[0][0].as<int64_t>(), owner, &job, &damaged);
-          !c.ok()) {
-        return c;
-      }
-      if (!damaged) {
-        claimed = std::move(job);
-        return absl::OkStatus();
-      }
-    }
-  });
+  // Without a claim to check, the attempt changed at most damaged rows, and
+  // a second one is as good.
+  const CommitCheck committed = [&](Tx& tx) {
+    if (!claimed.has_value()) return false;
+    auto id = JobIdFromName(claimed->job.name());
+    return id.ok() && HoldsLease(tx, *id, claimed->lease);
+  };
+  absl::Status s = WriteJob(
+      [&](Tx& tx) -> absl::Status {
+        claimed.reset();
+        for (;;) {
+          // The oldest QUEUED row no other transaction holds: concurrent
+          // claimers each take another one, without waiting.
+          const pqxx::result next = tx.exec_params(
+              "SELECT id FROM jobs WHERE state = $1 ORDER BY id LIMIT 1 FOR UPDATE SKIP LOCKED",
+              static_cast<int>(pb::JOB_STATE_QUEUED));
+          if (next.empty()) return absl::OkStatus();
+          ClaimedJob job;
+          bool damaged = false;
+          if (auto c = ClaimInTransaction(tx, next[0][0].as<int64_t>(), owner, &job, &damaged);
+              !c.ok()) {
+            return c;
+          }
+          if (!damaged) {
+            claimed = std::move(job);
+            return absl::OkStatus();
+          }
+        }
+      },
+      &committed);
   if (!s.ok()) return s;
   return claimed;
 }
@@ -1026,21 +1077,35 @@ absl::StatusOr<bool> PostgresStore::RecordProgress(const pb::Job& job, const Job
   auto id = JobIdFromName(job.name());
   if (!id.ok()) return id.status();
   bool cancel_requested = false;
-  absl::Status s = WriteJob([&](Tx& tx) -> absl::Status {
-    auto row = ReadJobRow(tx, *id);
-    if (!row.ok()) return row.status();
-    if (auto l = CheckLease(*row, lease, job.name()); !l.ok()) return l;
-    if (auto g = Guard(JobTransition::kProgress, *row, job.state(), job.name()); !g.ok()) return g;
-    cancel_requested = row->cancel_requested;
-    if (auto w = WriteJobRow(tx, JobTransition::kProgress, *id, job, &lease); !w.ok()) return w;
-    InsertEvents(tx, *id, events);
-    if (checkpoint == nullptr) return absl::OkStatus();
-    tx.exec_params(
-        "INSERT INTO job_checkpoints(job_id, sequence, data) VALUES($1, $2, $3)"
-        " ON CONFLICT (job_id) DO UPDATE SET sequence = EXCLUDED.sequence, data = EXCLUDED.data",
-        *id, checkpoint_sequence, Bytes(*checkpoint));
-    return absl::OkStatus();
-  });
+  // Its events are stored once: a doubtful attempt that stored them was
+  // committed. One with no events only rewrites the row: again is as good.
+  const CommitCheck committed = [&](Tx& tx) {
+    return !events.empty() &&
+           !tx.exec_params(
+                  "SELECT 1 FROM job_event_batches WHERE job_id = $1 AND last_seq = $2"
+                  " AND first_seq = $3",
+                  *id, events.last_sequence(), events.first_sequence())
+                .empty();
+  };
+  absl::Status s = WriteJob(
+      [&](Tx& tx) -> absl::Status {
+        auto row = ReadJobRow(tx, *id);
+        if (!row.ok()) return row.status();
+        if (auto l = CheckLease(*row, lease, job.name()); !l.ok()) return l;
+        if (auto g = Guard(JobTransition::kProgress, *row, job.state(), job.name()); !g.ok())
+          return g;
+        cancel_requested = row->cancel_requested;
+        if (auto w = WriteJobRow(tx, JobTransition::kProgress, *id, job, &lease); !w.ok()) return w;
+        InsertEvents(tx, *id, events);
+        if (checkpoint == nullptr) return absl::OkStatus();
+        tx.exec_params(
+            "INSERT INTO job_checkpoints(job_id, sequence, data) VALUES($1, $2, $3)"
+            " ON CONFLICT (job_id) DO UPDATE SET sequence = EXCLUDED.sequence, data = "
+            "EXCLUDED.data",
+            *id, checkpoint_sequence, Bytes(*checkpoint));
+        return absl::OkStatus();
+      },
+      &committed);
   if (!s.ok()) return s;
   return cancel_requested;
 }
@@ -1050,22 +1115,33 @@ absl::Status PostgresStore::FinishJob(const pb::Job& job, const JobLease& lease,
                                       const std::string* q_binary) {
   auto id = JobIdFromName(job.name());
   if (!id.ok()) return id.status();
-  return WriteJob([&](Tx& tx) -> absl::Status {
-    auto row = ReadJobRow(tx, *id);
-    if (!row.ok()) return row.status();
-    if (auto l = CheckLease(*row, lease, job.name()); !l.ok()) return l;
-    if (auto g = Guard(JobTransition::kFinish, *row, job.state(), job.name()); !g.ok()) return g;
-    if (job.state() != pb::JOB_STATE_CANCELLED && row->cancel_requested) {
-      return absl::CancelledError(absl::StrCat(job.name(), " was cancelled before it could end"));
-    }
-    if (auto w = WriteJobRow(tx, JobTransition::kFinish, *id, job, &lease); !w.ok()) return w;
-    InsertEvents(tx, *id, events);
-    if (policy != nullptr) {
-      if (auto p = InsertPolicyRow(tx, *policy, *q_binary, *id); !p.ok()) return p;
-    }
-    ReleaseJobResources(tx, *id);
-    return absl::OkStatus();
-  });
+  // The row in the very terminal state written says the attempt committed.
+  const std::string data = job.SerializeAsString();
+  const CommitCheck committed = [&](Tx& tx) {
+    return !tx.exec_params("SELECT 1 FROM jobs WHERE id = $1 AND state = $2 AND data = $3", *id,
+                           static_cast<int>(job.state()), Bytes(data))
+                .empty();
+  };
+  return WriteJob(
+      [&](Tx& tx) -> absl::Status {
+        auto row = ReadJobRow(tx, *id);
+        if (!row.ok()) return row.status();
+        if (auto l = CheckLease(*row, lease, job.name()); !l.ok()) return l;
+        if (auto g = Guard(JobTransition::kFinish, *row, job.state(), job.name()); !g.ok())
+          return g;
+        if (job.state() != pb::JOB_STATE_CANCELLED && row->cancel_requested) {
+          return absl::CancelledError(
+              absl::StrCat(job.name(), " was cancelled before it could end"));
+        }
+        if (auto w = WriteJobRow(tx, JobTransition::kFinish, *id, job, &lease); !w.ok()) return w;
+        InsertEvents(tx, *id, events);
+        if (policy != nullptr) {
+          if (auto p = InsertPolicyRow(tx, *policy, *q_binary, *id); !p.ok()) return p;
+        }
+        ReleaseJobResources(tx, *id);
+        return absl::OkStatus();
+      },
+      &committed);
 }
 
 absl::StatusOr<std::vector<int64_t>> PostgresStore::InterruptRunningJobs() {

@@ -28,7 +28,8 @@ add_executable(pr_postgres_service_tests
 )
 target_link_libraries(pr_postgres_service_tests PRIVATE pr_core pr_proto pr_pg_test_cluster
   GTest::gtest_main GTest::gmock)
-target_compile_definitions(pr_postgres_service_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>")
+target_compile_definitions(pr_postgres_service_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>"
+  PR_PG_CLUSTER_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/pg_cluster.sh")
 add_dependencies(pr_postgres_service_tests prserver)
 gtest_discover_tests(pr_postgres_service_tests DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 180 FIXTURES_REQUIRED postgres LABELS service)

@@ -7,6 +7,8 @@
 #                                   free loopback port; STATE_DIR/uri gets
 #                                   postgresql://prtest@127.0.0.1:PORT and
 #                                   STATE_DIR/pgpass the password (scram).
+#   pg_cluster.sh restart STATE_DIR pg_ctl restart -m fast: every session
+#                                   ends, as in a database restart.
 #   pg_cluster.sh stop STATE_DIR    pg_ctl stop, and the temp dir removed.
 #
 # initdb refuses to run as root, so as root the cluster is the postgres
@@ -15,8 +17,8 @@
 # STATE_DIR/missing and succeeds (the tests then skip, saying why) unless
 # CI=true, where that is a failure.
 set -euo pipefail
-cmd=${1:?usage: pg_cluster.sh start|stop STATE_DIR}
-state=${2:?usage: pg_cluster.sh start|stop STATE_DIR}
+cmd=${1:?usage: pg_cluster.sh start|restart|stop STATE_DIR}
+state=${2:?usage: pg_cluster.sh start|restart|stop STATE_DIR}
 
 find_bindir() {
   local d
@@ -91,12 +93,19 @@ case $cmd in
     echo "postgresql://prtest@127.0.0.1:$port" >"$state/uri"
     echo "pg_cluster: PostgreSQL $("$bindir/pg_ctl" --version | awk '{print $3}') on 127.0.0.1:$port (data in $data)"
     ;;
+  restart)
+    data=$(cat "$state/datadir")
+    bindir=$(cat "$state/bindir")
+    "${as_postgres[@]}" "$bindir/pg_ctl" -D "$data/db" -l "$data/server.log" -m fast -w -t 60 \
+      restart >/dev/null
+    echo "pg_cluster: restarted"
+    ;;
   stop)
     stop
     echo "pg_cluster: stopped"
     ;;
   *)
-    echo "usage: pg_cluster.sh start|stop STATE_DIR" >&2
+    echo "usage: pg_cluster.sh start|restart|stop STATE_DIR" >&2
     exit 2
     ;;
 esac

@@ -10,6 +10,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
+#include <fstream>
 #include <set>
 #include <string>
 #include <vector>
@@ -249,6 +251,73 @@ TEST_F(PostgresServiceTest, AServerThatCannotUseItsDatabaseSaysWhyAndExits) {
   EXPECT_TRUE(WIFEXITED(password.status) && WEXITSTATUS(password.status) == 1) << password.output;
   EXPECT_THAT(password.output, HasSubstr("PGPASSFILE"));
   EXPECT_THAT(password.output, ::testing::Not(HasSubstr("hunter2")));
+}
+
+// A cluster of its own, as it restarts the database under a running
+// prserver (the shared one serves other tests at the same time).
+class PostgresRestartTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    PR_REQUIRE_POSTGRES(shared);
+    state_ = dir_.path() + "/cluster";
+    ASSERT_EQ(Cluster("start"), 0);
+    std::ifstream in(state_ + "/uri");
+    std::string uri;
+    ASSERT_TRUE(std::getline(in, uri));
+    setenv("PGPASSFILE", (state_ + "/pgpass").c_str(), 1);
+    pg_ = PgDatabase::Create(uri);
+    server_ = std::make_unique<ServerProcess>(
+        dir_.path() + "/server", std::vector<std::string>{"--db=" + pg_->uri(), "--workers=1"});
+    server_->Start();
+    stub_ = server_->NewStub();
+  }
+  void TearDown() override {
+    stub_.reset();
+    server_.reset();
+    pg_.reset();
+    if (!state_.empty()) Cluster("stop");
+  }
+  int Cluster(const std::string& command) {
+    const std::string line =
+        "bash " PR_PG_CLUSTER_SCRIPT " " + command + " " + state_ + " >/dev/null";
+    return std::system(line.c_str());
+  }
+
+  TempDir dir_;
+  std::string state_;
+  std::unique_ptr<PgDatabase> pg_;
+  std::unique_ptr<ServerProcess> server_;
+  std::unique_ptr<pb::PolicyReuse::Stub> stub_;
+};
+
+TEST_F(PostgresRestartTest, ARunningJobGoesOnAcrossARestartOfTheDatabase) {
+  ImportOfficeLibrary(*stub_);
+  pb::JobSpec spec = SlowSpec(60000, 15);
+  spec.set_policy_id("through");
+  const pb::Job job = Submit(*stub_, spec);
+  const WatchResult before = Watch(*stub_, job.name(), 0, 300);
+  ASSERT_EQ(before.events.size(), 300u);
+  ASSERT_EQ(Cluster("restart"), 0);
+  // Read back through a store whose sessions all ended: still running, so
+  // the restart came in the middle of the run.
+  grpc::ClientContext context;
+  pb::GetJobRequest get;
+  get.set_name(job.name());
+  pb::Job during;
+  ASSERT_TRUE(stub_->GetJob(&context, get, &during).ok());
+  ASSERT_EQ(during.state(), pb::JOB_STATE_RUNNING) << "the job ended before the restart";
+  const pb::Job done = WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(done.restarts(), 0) << "the job was to go on, not to start over";
+  const WatchResult all = Watch(*stub_, job.name());
+  ASSERT_TRUE(all.status.ok()) << all.status.error_message();
+  ExpectGapless(all.events);
+  ExpectEachTrialOnce(all.events, 60000);
+  // Nothing was lost or changed by the restart: the same policy as a run
+  // that saw none.
+  spec.set_policy_id("calm");
+  const pb::Job again = Submit(*stub_, spec);
+  WaitForState(*stub_, again.name(), pb::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(PolicyValues(*stub_, "policies/through"), PolicyValues(*stub_, "policies/calm"));
 }
 
 }  // namespace
