@@ -178,6 +178,7 @@ absl::StatusOr<ParsedUri> ParseUri(const std::string& uri, const PostgresOptions
   set.try_emplace("keepalives_interval", "10");
   set.try_emplace("keepalives_count", "3");
   std::vector<std::string> pairs;
+  pairs.reserve(set.size());
   for (const auto& [key, value] : set) pairs.push_back(absl::StrCat(key, "=", Quote(value)));
   out.conninfo = absl::StrJoin(pairs, " ");
   return out;

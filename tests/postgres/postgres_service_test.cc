@@ -46,6 +46,7 @@ Exited RunPrserver(const std::vector<std::string>& flags) {
     close(out[0]);
     close(out[1]);
     std::vector<char*> argv;
+    argv.reserve(args.size() + 1);
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
     execv(argv[0], argv.data());

@@ -330,6 +330,7 @@ TEST_P(StoreContractTest, ConcurrentRetriesOfOneRequestMakeOneJob) {
   std::vector<std::thread> threads;
   std::vector<std::string> names(kThreads);
   std::atomic<int> created{0};
+  threads.reserve(kThreads);
   for (int t = 0; t < kThreads; ++t) {
     threads.emplace_back([&, t] {
       Store::NewJob job = NewJob(false);
@@ -630,6 +631,7 @@ TEST_P(StoreContractTest, ConcurrentClaimersGetEveryJobExactlyOnce) {
   for (int i = 0; i < kJobs; ++i) Insert();
   std::vector<std::vector<int64_t>> claimed(kClaimers);
   std::vector<std::thread> threads;
+  threads.reserve(kClaimers);
   for (int c = 0; c < kClaimers; ++c) {
     threads.emplace_back([&, c] {
       const std::string owner = "claimer-" + std::to_string(c);
