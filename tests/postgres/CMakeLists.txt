@@ -26,9 +26,9 @@ add_executable(pr_postgres_service_tests
   ${PROJECT_SOURCE_DIR}/tests/service/server_process.cc
   ${PROJECT_SOURCE_DIR}/tests/service/test_util.cc
 )
-target_link_libraries(pr_postgres_service_tests PRIVATE pr_core pr_proto pr_pg_test_cluster
-  GTest::gtest_main GTest::gmock)
-target_compile_definitions(pr_postgres_service_tests PRIVATE PRSERVER_PATH="$<TARGET_FILE:prserver>"
+target_link_libraries(pr_postgres_service_tests PRIVATE pr_core pr_proto pr_test_support
+  pr_pg_test_cluster GTest::gtest_main GTest::gmock)
+target_compile_definitions(pr_postgres_service_tests PRIVATE
   PR_PG_CLUSTER_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/pg_cluster.sh")
 add_dependencies(pr_postgres_service_tests prserver)
 gtest_discover_tests(pr_postgres_service_tests DISCOVERY_TIMEOUT 30

@@ -4,11 +4,6 @@
 // and SIGKILL), cancel; the learned policy is the one prserver on SQLite
 // learns for the same spec, bit for bit; a server that cannot use its
 // database says why and exits.
-#include <poll.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -16,62 +11,25 @@
 #include <string>
 #include <vector>
 
+#include "absl/time/time.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/postgres/pg_test_cluster.h"
 #include "tests/service/server_process.h"
 #include "tests/service/test_util.h"
+#include "tests/support/prserver_process.h"
 
 namespace policy_reuse::testing {
 namespace {
 
 using ::testing::HasSubstr;
 
-struct Exited {
-  int status = -1;  // As waitpid reports it.
-  std::string output;
-};
-
-// Runs prserver with `flags` until it exits (at most 30 s, then SIGKILL),
-// collecting what it prints.
-Exited RunPrserver(const std::vector<std::string>& flags) {
-  std::vector<std::string> args = {PrserverPath(), "--listen=127.0.0.1:0"};
+// Runs prserver with `flags` until it exits (at most 30 s), with what it
+// printed on stderr.
+PrserverExit RunPrserver(const TempDir& dir, const std::vector<std::string>& flags) {
+  std::vector<std::string> args = {"--listen=127.0.0.1:0"};
   args.insert(args.end(), flags.begin(), flags.end());
-  int out[2];
-  EXPECT_EQ(pipe(out), 0);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    dup2(out[1], 1);
-    dup2(out[1], 2);
-    close(out[0]);
-    close(out[1]);
-    std::vector<char*> argv;
-    argv.reserve(args.size() + 1);
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  close(out[1]);
-  Exited result;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  char buffer[4096];
-  for (;;) {
-    pollfd p = {out[0], POLLIN, 0};
-    if (poll(&p, 1, 100) > 0) {
-      const ssize_t n = read(out[0], buffer, sizeof(buffer));
-      if (n <= 0) break;
-      result.output.append(buffer, static_cast<size_t>(n));
-    }
-    if (std::chrono::steady_clock::now() > deadline) {
-      ADD_FAILURE() << "prserver did not exit within 30 s";
-      kill(pid, SIGKILL);
-      break;
-    }
-  }
-  close(out[0]);
-  waitpid(pid, &result.status, 0);
-  return result;
+  return RunPrserverToExit(args, dir.path() + "/refused.stderr", absl::Seconds(30));
 }
 
 void ExpectEachTrialOnce(const std::vector<pb::JobEvent>& events, int trials) {
@@ -227,31 +185,32 @@ TEST_F(PostgresServiceTest, ACancelledRunningJobEndsCancelledWithoutAPolicy) {
 }
 
 TEST_F(PostgresServiceTest, ASecondServerOnTheDatabaseRefusesToStartNamingTheFirst) {
-  const Exited second = RunPrserver({"--db=" + pg_->uri()});
-  EXPECT_TRUE(WIFEXITED(second.status) && WEXITSTATUS(second.status) == 1) << second.output;
-  EXPECT_THAT(second.output, HasSubstr("is in use by another prserver (prserver "));
-  EXPECT_THAT(second.output, HasSubstr(":" + std::to_string(server_->pid()) + ","));
+  const PrserverExit second = RunPrserver(dir_, {"--db=" + pg_->uri()});
+  EXPECT_EQ(second.exit_code(), 1) << second.stderr_text;
+  EXPECT_THAT(second.stderr_text, HasSubstr("is in use by another prserver (prserver "));
+  EXPECT_THAT(second.stderr_text, HasSubstr(":" + std::to_string(server_->pid()) + ","));
 }
 
 TEST_F(PostgresServiceTest, AServerThatCannotUseItsDatabaseSaysWhyAndExits) {
-  const Exited unreachable = RunPrserver({"--db=postgresql://prtest@127.0.0.1:1/nowhere"});
-  EXPECT_TRUE(WIFEXITED(unreachable.status) && WEXITSTATUS(unreachable.status) == 1)
-      << unreachable.output;
-  EXPECT_THAT(unreachable.output, HasSubstr("prserver: cannot connect to PostgreSQL at "
-                                            "postgresql://prtest@127.0.0.1:1/nowhere: "));
+  const PrserverExit unreachable =
+      RunPrserver(dir_, {"--db=postgresql://prtest@127.0.0.1:1/nowhere"});
+  EXPECT_EQ(unreachable.exit_code(), 1) << unreachable.stderr_text;
+  EXPECT_THAT(unreachable.stderr_text, HasSubstr("prserver: cannot connect to PostgreSQL at "
+                                                 "postgresql://prtest@127.0.0.1:1/nowhere: "));
 
   auto newer = PgDatabase::Create(pg_->uri().substr(0, pg_->uri().rfind('/')));
   newer->Exec("CREATE TABLE schema_version(version INTEGER NOT NULL)");
   newer->Exec("INSERT INTO schema_version VALUES(99)");
-  const Exited wrong = RunPrserver({"--db=" + newer->uri()});
-  EXPECT_TRUE(WIFEXITED(wrong.status) && WEXITSTATUS(wrong.status) == 1) << wrong.output;
-  EXPECT_THAT(wrong.output, HasSubstr("has schema version 99; this prserver knows up to 1. "
-                                      "Upgrade prserver."));
+  const PrserverExit wrong = RunPrserver(dir_, {"--db=" + newer->uri()});
+  EXPECT_EQ(wrong.exit_code(), 1) << wrong.stderr_text;
+  EXPECT_THAT(wrong.stderr_text, HasSubstr("has schema version 99; this prserver knows up to 1. "
+                                           "Upgrade prserver."));
 
-  const Exited password = RunPrserver({"--db=postgresql://prtest:hunter2@127.0.0.1:1/nowhere"});
-  EXPECT_TRUE(WIFEXITED(password.status) && WEXITSTATUS(password.status) == 1) << password.output;
-  EXPECT_THAT(password.output, HasSubstr("PGPASSFILE"));
-  EXPECT_THAT(password.output, ::testing::Not(HasSubstr("hunter2")));
+  const PrserverExit password =
+      RunPrserver(dir_, {"--db=postgresql://prtest:hunter2@127.0.0.1:1/nowhere"});
+  EXPECT_EQ(password.exit_code(), 1) << password.stderr_text;
+  EXPECT_THAT(password.stderr_text, HasSubstr("PGPASSFILE"));
+  EXPECT_THAT(password.stderr_text, ::testing::Not(HasSubstr("hunter2")));
 }
 
 // A cluster of its own, as it restarts the database under a running
