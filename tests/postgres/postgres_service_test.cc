@@ -55,10 +55,10 @@ pb::JobSpec SlowSpec(int trials, uint64_t seed) {
   return spec;
 }
 
-class PostgresServiceTest : public ::testing::Test {
+// A prserver (one worker) on a fresh database of the cluster at `cluster`.
+class PostgresServerTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    PR_REQUIRE_POSTGRES(cluster);
+  void Serve(const std::string& cluster) {
     pg_ = PgDatabase::Create(cluster);
     server_ = std::make_unique<ServerProcess>(
         dir_.path() + "/server", std::vector<std::string>{"--db=" + pg_->uri(), "--workers=1"});
@@ -70,16 +70,24 @@ class PostgresServiceTest : public ::testing::Test {
     server_.reset();
     pg_.reset();
   }
-  void Restart() {
-    ASSERT_EQ(server_->Stop(), 0);
-    server_->Start();
-    stub_ = server_->NewStub();
-  }
 
   TempDir dir_;
   std::unique_ptr<PgDatabase> pg_;
   std::unique_ptr<ServerProcess> server_;
   std::unique_ptr<pb::PolicyReuse::Stub> stub_;
+};
+
+class PostgresServiceTest : public PostgresServerTest {
+ protected:
+  void SetUp() override {
+    PR_REQUIRE_POSTGRES(cluster);
+    Serve(cluster);
+  }
+  void Restart() {
+    ASSERT_EQ(server_->Stop(), 0);
+    server_->Start();
+    stub_ = server_->NewStub();
+  }
 };
 
 TEST_F(PostgresServiceTest, AJobLearnsBitForBitWhatItLearnsOnSqlite) {
@@ -215,7 +223,7 @@ TEST_F(PostgresServiceTest, AServerThatCannotUseItsDatabaseSaysWhyAndExits) {
 
 // A cluster of its own, as it restarts the database under a running
 // prserver (the shared one serves other tests at the same time).
-class PostgresRestartTest : public ::testing::Test {
+class PostgresRestartTest : public PostgresServerTest {
  protected:
   void SetUp() override {
     PR_REQUIRE_POSTGRES(shared);
@@ -225,16 +233,10 @@ class PostgresRestartTest : public ::testing::Test {
     std::string uri;
     ASSERT_TRUE(std::getline(in, uri));
     setenv("PGPASSFILE", (state_ + "/pgpass").c_str(), 1);
-    pg_ = PgDatabase::Create(uri);
-    server_ = std::make_unique<ServerProcess>(
-        dir_.path() + "/server", std::vector<std::string>{"--db=" + pg_->uri(), "--workers=1"});
-    server_->Start();
-    stub_ = server_->NewStub();
+    Serve(uri);
   }
   void TearDown() override {
-    stub_.reset();
-    server_.reset();
-    pg_.reset();
+    PostgresServerTest::TearDown();
     if (!state_.empty()) Cluster("stop");
   }
   int Cluster(const std::string& command) {
@@ -243,11 +245,7 @@ class PostgresRestartTest : public ::testing::Test {
     return std::system(line.c_str());
   }
 
-  TempDir dir_;
   std::string state_;
-  std::unique_ptr<PgDatabase> pg_;
-  std::unique_ptr<ServerProcess> server_;
-  std::unique_ptr<pb::PolicyReuse::Stub> stub_;
 };
 
 TEST_F(PostgresRestartTest, ARunningJobGoesOnAcrossARestartOfTheDatabase) {
