@@ -35,7 +35,19 @@ class GainStats {
     sum_squares_ += gain * gain;
   }
 
+  // Sums as count(), sum() and sum_squares() gave them (e.g. stored in a
+  // checkpoint): the result reports bit-identical numbers.
+  static GainStats FromSums(int count, double sum, double sum_squares) {
+    GainStats s;
+    s.count_ = count;
+    s.sum_ = sum;
+    s.sum_squares_ = sum_squares;
+    return s;
+  }
+
   int count() const { return count_; }
+  double sum() const { return sum_; }
+  double sum_squares() const { return sum_squares_; }
   // W: the mean gain, 0 with no trial.
   double mean() const { return count_ > 0 ? sum_ / count_ : 0.0; }
   // The sample standard deviation (n - 1), 0 with fewer than two trials.

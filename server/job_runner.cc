@@ -10,8 +10,11 @@
 #include "absl/time/clock.h"
 #include "common/environment.h"
 #include "common/evaluation.h"
+#include "common/gain_stats.h"
+#include "common/library_decision.h"
 #include "common/policy_codec.h"
 #include "common/policy_reuse.h"
+#include "common/reuse_method.h"
 #include "server/event_sink.h"
 #include "server/events.h"
 #include "server/job_checkpoint.pb.h"
@@ -69,14 +72,29 @@ std::optional<Resume> DecodeCheckpoint(const pb::Job& job, const std::string& by
 
 class JobObserver final : public PolicyReuseObserver {
  public:
+  // `resume`, when given, restores the per-candidate selection sums.
   JobObserver(EventSink& sink, pb::Job& job, const JobControl& control,
-              const RunnerOptions& options, double gain_sum, int trials_done)
+              const RunnerOptions& options, double gain_sum, int trials_done,
+              const internal::JobCheckpoint* resume)
       : sink_(sink),
         job_(job),
         control_(control),
         options_(options),
         gain_sum_(gain_sum),
-        last_checkpoint_trials_(trials_done) {}
+        last_checkpoint_trials_(trials_done),
+        selection_(job.spec().candidate_policies_size()) {
+    if (resume != nullptr &&
+        resume->candidate_trials_size() == job.spec().candidate_policies_size() &&
+        resume->candidate_gain_sum_size() == resume->candidate_trials_size() &&
+        resume->candidate_gain_squares_size() == resume->candidate_trials_size()) {
+      for (size_t i = 0; i < selection_.size(); ++i) {
+        const int k = static_cast<int>(i);
+        selection_[i] =
+            GainStats::FromSums(resume->candidate_trials(k), resume->candidate_gain_sum(k),
+                                resume->candidate_gain_squares(k));
+      }
+    }
+  }
 
   bool OnTrial(ReusePhase phase, int candidate, int trial, int phase_trial,
                const TrialOutcome& outcome) override {
@@ -88,6 +106,10 @@ class JobObserver final : public PolicyReuseObserver {
     gain_sum_ += outcome.gain;
     t.phase = ToProto(phase);
     if (candidate >= 0) t.candidate_policy = job_.spec().candidate_policies(candidate);
+    if (phase == ReusePhase::kSelection && candidate >= 0 &&
+        candidate < static_cast<int>(selection_.size())) {
+      selection_[candidate].Add(outcome.gain);
+    }
     t.trial = trial + 1;
     t.phase_trial = phase_trial + 1;
     t.total_trials = total_trials_;
@@ -151,6 +173,11 @@ class JobObserver final : public PolicyReuseObserver {
     c.set_rng_state(checkpoint.rng_state);
     c.set_total_gain(gain_sum_);
     *c.mutable_result() = job_.result();
+    for (const GainStats& g : selection_) {
+      c.add_candidate_trials(g.count());
+      c.add_candidate_gain_sum(g.sum());
+      c.add_candidate_gain_squares(g.sum_squares());
+    }
     const std::string bytes = c.SerializeAsString();
     const absl::Status s = sink_.Flush(&cancel_requested_, &bytes);
     last_checkpoint_trials_ = checkpoint.trials_done;
@@ -166,6 +193,9 @@ class JobObserver final : public PolicyReuseObserver {
   }
 
   bool cancelled() const { return control_.cancel.load() || cancel_requested_; }
+  // table2: each candidate's selection trials so far.
+  const std::vector<GainStats>& selection() const { return selection_; }
+  EventSink& sink() { return sink_; }
   double gain_sum() const { return gain_sum_; }
   const absl::Status& error() const { return error_; }
 
@@ -189,7 +219,90 @@ class JobObserver final : public PolicyReuseObserver {
   bool checkpointed_at_stop_ = false;
   int trials_since_stop_ = 0;
   absl::Status error_;
+  std::vector<GainStats> selection_;
 };
+
+ReusePhase FromMethodPhase(MethodPhase phase) {
+  switch (phase) {
+    case MethodPhase::kSelection:
+      return ReusePhase::kSelection;
+    case MethodPhase::kReuse:
+      return ReusePhase::kReuse;
+    case MethodPhase::kScratch:
+      return ReusePhase::kScratch;
+  }
+  return ReusePhase::kScratch;
+}
+
+// Runs a ReuseMethod's trials through a JobObserver, so that prq and bandit
+// jobs stream, flush, cancel and stop as table2 jobs do (they take no
+// checkpoint: see RunJob).
+class MethodJobObserver final : public MethodObserver {
+ public:
+  explicit MethodJobObserver(JobObserver& job) : job_(job) {}
+
+  bool OnTrial(const MethodTrial& trial) override {
+    if (trial.phase != phase_ || trial.policy != policy_) phase_trial_ = 0;
+    phase_ = trial.phase;
+    policy_ = trial.policy;
+    return job_.OnTrial(FromMethodPhase(trial.phase), trial.policy, trial.trial, phase_trial_++,
+                        trial.outcome);
+  }
+
+ private:
+  JobObserver& job_;
+  MethodPhase phase_ = MethodPhase::kScratch;
+  int policy_ = kNewPolicy - 1;
+  int phase_trial_ = 0;
+};
+
+void FillReport(const std::string& policy, double w, const GainStats& stats, bool chosen,
+                pb::CandidateReport* out) {
+  out->set_policy(policy);
+  out->set_w(w);
+  out->set_trials(stats.count());
+  const Interval i = stats.Interval95();
+  out->set_w_low(i.low);
+  out->set_w_high(i.high);
+  out->set_chosen(chosen);
+}
+
+void FillReport(const std::string& policy, const PolicyReport& r, bool chosen,
+                pb::CandidateReport* out) {
+  out->set_policy(policy);
+  out->set_w(r.w);
+  out->set_trials(r.trials);
+  out->set_w_low(r.interval95.low);
+  out->set_w_high(r.interval95.high);
+  out->set_dropped_after_round(r.dropped_after_round);
+  out->set_chosen(chosen);
+}
+
+pb::LibraryRule ToProto(LibraryRule rule) {
+  switch (rule) {
+    case LibraryRule::kAlways:
+      return pb::LIBRARY_RULE_ALWAYS;
+    case LibraryRule::kNever:
+      return pb::LIBRARY_RULE_NEVER;
+    case LibraryRule::kNovel:
+      return pb::LIBRARY_RULE_NOVEL;
+  }
+  return pb::LIBRARY_RULE_UNSPECIFIED;
+}
+
+pb::LibraryDecision ToProto(const LibraryDecision& d, const pb::JobSpec& spec) {
+  pb::LibraryDecision out;
+  out.set_rule(ToProto(d.rule));
+  out.set_keep(d.keep);
+  out.set_delta(d.delta);
+  out.set_max_past_w(d.max_past_w);
+  if (d.max_past >= 0 && d.max_past < spec.candidate_policies_size())
+    out.set_max_past_policy(spec.candidate_policies(d.max_past));
+  out.set_w_omega(d.w_omega);
+  out.set_threshold(d.threshold);
+  out.set_reason(d.reason);
+  return out;
+}
 
 // Everything a job needs from the store, loaded up front.
 struct JobInputs {
@@ -241,8 +354,11 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
   const pb::JobSpec& spec = job.spec();
   auto inputs = LoadInputs(store, spec);
   const PolicyReuseConfig config = PolicyReuseConfigOf(spec);
+  // Only table2 and scratch take checkpoints (prq and bandit start over).
+  const bool checkpointed =
+      spec.method() != pb::REUSE_METHOD_PRQ && spec.method() != pb::REUSE_METHOD_BANDIT;
   std::optional<Resume> resume;
-  if (claimed.checkpoint) resume = DecodeCheckpoint(job, *claimed.checkpoint);
+  if (claimed.checkpoint && checkpointed) resume = DecodeCheckpoint(job, *claimed.checkpoint);
   if (resume && inputs.ok()) {
     const absl::Status fits =
         CheckCheckpoint(resume->core, static_cast<int>(inputs->candidates.size()), config,
@@ -322,14 +438,42 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
     } else {
       job.clear_result();
     }
-    job.mutable_result()->set_trials_per_candidate(n > 0 ? config.selection_trials / n : 0);
-    job.mutable_result()->set_reuse_phase_trials(
-        config.reuse_trials + (n > 0 ? config.selection_trials % n : config.selection_trials));
+    if (checkpointed) {
+      job.mutable_result()->set_trials_per_candidate(n > 0 ? config.selection_trials / n : 0);
+      job.mutable_result()->set_reuse_phase_trials(
+          config.reuse_trials + (n > 0 ? config.selection_trials % n : config.selection_trials));
+    }
     JobObserver observer(sink, job, control, options, resume ? resume->stored.total_gain() : 0.0,
-                         resume ? resume->core.trials_done : 0);
+                         resume ? resume->core.trials_done : 0, resume ? &resume->stored : nullptr);
     Rng rng = MakeRng(spec.seed().value(), 0);
-    auto result = RunPolicyReuse(*inputs->env, candidates, config, rng, &observer,
-                                 resume ? &resume->core : nullptr);
+    // What the method reported, for the result and the library decision.
+    std::optional<MethodRunResult> method_run;
+    absl::StatusOr<PolicyReuseResult> result = absl::UnknownError("not run");
+    if (checkpointed) {
+      // table2 (and scratch, Table 2 with n = 0): RunPolicyReuse itself, with
+      // checkpoints, bit for bit as before.
+      result = RunPolicyReuse(*inputs->env, candidates, config, rng, &observer,
+                              resume ? &resume->core : nullptr);
+    } else {
+      // prq and bandit through the ReuseMethod interface. They take no
+      // checkpoint: a resumed job starts over from trial 1 with the same
+      // seed, so it regenerates (and the sink drops) what was stored and
+      // ends with the result of an uninterrupted run.
+      MethodJobObserver adapter(observer);
+      auto method = MakeMethod(MethodConfigOf(spec));
+      absl::StatusOr<MethodRunResult> run =
+          method.ok() ? (*method)->Run(*inputs->env, candidates, rng, &adapter)
+                      : absl::StatusOr<MethodRunResult>(method.status());
+      if (!run.ok()) {
+        result = run.status();
+      } else {
+        PolicyReuseResult r;
+        r.learned = run->learned;
+        r.cancelled = run->cancelled;
+        result = std::move(r);
+        method_run = *std::move(run);
+      }
+    }
     if (!result.ok() || !observer.error().ok()) {
       const absl::Status& s = result.ok() ? observer.error() : result.status();
       if (absl::IsAborted(s)) {
@@ -355,13 +499,66 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
       r->set_average_gain(observer.gain_sum() / spec.total_trials().value());
       r->set_test_gain(test.mean_gain);
       r->set_test_steps(test.mean_steps);
+      r->set_method(spec.method() == pb::REUSE_METHOD_UNSPECIFIED
+                        ? (n > 0 ? pb::REUSE_METHOD_TABLE2 : pb::REUSE_METHOD_SCRATCH)
+                        : spec.method());
+      r->clear_candidates();
+      LibraryDecision decision;
+      const LibraryConfig library = LibraryConfigOf(spec);
+      if (method_run) {
+        // prq, bandit: the method's own reports; W_Omega is Pi_Omega's.
+        r->clear_scores();
+        const int chosen = method_run->chosen;
+        for (int i = 0; i < n; ++i) {
+          const PolicyReport& c = method_run->candidates[i];
+          FillReport(spec.candidate_policies(i), c, i == chosen, r->add_candidates());
+          pb::CandidateScore* score = r->add_scores();
+          score->set_policy(spec.candidate_policies(i));
+          score->set_similarity(c.w);
+          score->set_trials(c.trials);
+        }
+        FillReport("", method_run->new_policy, false, r->mutable_new_policy());
+        if (chosen >= 0 && chosen < n) r->set_chosen_policy(spec.candidate_policies(chosen));
+        for (const pb::CandidateScore& score : r->scores()) {
+          pb::JobEvent e;
+          *e.mutable_candidate_scored() = score;
+          sink.Emit(std::move(e));
+        }
+        if (chosen >= 0 && chosen < n) {
+          pb::JobEvent e;
+          *e.mutable_selected() = r->scores(chosen);
+          sink.Emit(std::move(e));
+        }
+        decision = DecideLibraryForRun(library, *method_run);
+      } else {
+        // table2, scratch: W_i from the selection, W_Omega the greedy test.
+        std::vector<double> past_w;
+        for (int i = 0; i < n && i < r->scores_size(); ++i) {
+          const pb::CandidateScore& score = r->scores(i);
+          FillReport(score.policy(), score.similarity(), observer.selection()[i],
+                     score.policy() == r->chosen_policy(), r->add_candidates());
+          past_w.push_back(score.similarity());
+        }
+        if (n == 0) {
+          pb::CandidateReport* self = r->mutable_new_policy();
+          self->set_w(r->average_gain());
+          self->set_trials(spec.total_trials().value());
+        }
+        decision = DecideLibrary(library, past_w, test.mean_gain);
+      }
       if (spec.skip_library()) {
+        decision.keep = false;
+        decision.reason = absl::StrCat("spec.skip_library is set; ", decision.reason);
+      }
+      *r->mutable_library_decision() = ToProto(decision, spec);
+      if (!decision.keep) {
         end(pb::JOB_STATE_SUCCEEDED, absl::OkStatus(), nullptr, nullptr);
       } else {
         const std::string q_binary = EncodeQTableBinary(result->learned);
         pb::Policy policy =
             NewPolicyMessage(DescribeLearned(spec), result->learned, q_binary, test.mean_gain);
         *policy.mutable_provenance() = ProvenanceOf(job);
+        *policy.mutable_library_decision() = r->library_decision();
         r->set_learned_policy(policy.name());
         end(pb::JOB_STATE_SUCCEEDED, absl::OkStatus(), &policy, &q_binary);
       }

@@ -5,6 +5,8 @@
 
 #include "absl/random/random.h"
 #include "absl/strings/str_cat.h"
+#include "common/bandit.h"
+#include "common/library_prior.h"
 #include "server/names.h"
 #include "server/quote.h"
 
@@ -91,7 +93,7 @@ absl::Status ResolveTrials(pb::JobSpec& spec, int num_candidates) {
       return Invalid("spec.total_trials",
                      absl::StrCat("is ", k, "; at most ", kMaxJobTrials, " trials are allowed"));
     }
-    if (ks < num_candidates) {
+    if (ks < num_candidates && spec.method() == pb::REUSE_METHOD_TABLE2) {
       return Invalid("spec.selection_trials",
                      absl::StrCat("(K_s) is ", ks, " but there are ", num_candidates,
                                   " candidate policies; each needs at least one trial"));
@@ -102,6 +104,124 @@ absl::Status ResolveTrials(pb::JobSpec& spec, int num_candidates) {
   }
   if (spec.total_trials().value() < 1) return Invalid("spec.total_trials", "must be at least 1");
   return absl::OkStatus();
+}
+
+// The method, its options and the library rule, with the core's defaults.
+absl::Status ResolveMethod(pb::JobSpec& spec) {
+  if (!pb::ReuseMethod_IsValid(spec.method())) {
+    return Invalid("spec.method", absl::StrCat("is ", spec.method(),
+                                               "; it must be one of REUSE_METHOD_TABLE2, "
+                                               "REUSE_METHOD_PRQ, REUSE_METHOD_BANDIT, "
+                                               "REUSE_METHOD_SCRATCH"));
+  }
+  if (spec.method() == pb::REUSE_METHOD_UNSPECIFIED) {
+    spec.set_method(spec.from_scratch() ? pb::REUSE_METHOD_SCRATCH : pb::REUSE_METHOD_TABLE2);
+  }
+  const bool prq_like =
+      spec.method() == pb::REUSE_METHOD_PRQ || spec.method() == pb::REUSE_METHOD_BANDIT;
+  if (spec.from_scratch() && spec.method() != pb::REUSE_METHOD_SCRATCH &&
+      spec.method() != pb::REUSE_METHOD_TABLE2) {
+    return Invalid("spec.from_scratch", absl::StrCat("cannot be set with spec.method ",
+                                                     pb::ReuseMethod_Name(spec.method())));
+  }
+  if (spec.method() == pb::REUSE_METHOD_SCRATCH || spec.from_scratch()) {
+    spec.set_method(pb::REUSE_METHOD_SCRATCH);
+    spec.set_from_scratch(true);
+  }
+  if (spec.has_method_options() && !prq_like) {
+    return Invalid("spec.method_options", "is only for REUSE_METHOD_PRQ and REUSE_METHOD_BANDIT");
+  }
+  if (prq_like) {
+    const PrqOptions defaults = MethodConfig{}.prq;
+    const StrategySpec epsilon = PaperStrategy(StrategyKind::kEpsilonGreedy);
+    pb::MethodOptions* o = spec.mutable_method_options();
+    if (!pb::OmegaStrategy_IsValid(o->omega_strategy())) {
+      return Invalid("spec.method_options.omega_strategy",
+                     absl::StrCat("is ", o->omega_strategy(),
+                                  "; it must be OMEGA_STRATEGY_GREEDY or "
+                                  "OMEGA_STRATEGY_EPSILON_GREEDY"));
+    }
+    if (o->omega_strategy() == pb::OMEGA_STRATEGY_UNSPECIFIED) {
+      o->set_omega_strategy(defaults.omega.kind == StrategyKind::kEpsilonGreedy
+                                ? pb::OMEGA_STRATEGY_EPSILON_GREEDY
+                                : pb::OMEGA_STRATEGY_GREEDY);
+    }
+    if (!o->has_tau_initial()) o->mutable_tau_initial()->set_value(defaults.tau.start);
+    if (!o->has_tau_step()) o->mutable_tau_step()->set_value(defaults.tau.step);
+    if (auto s = CheckRange("spec.method_options.tau_initial", o->tau_initial().value(), -1e6, 1e6);
+        !s.ok())
+      return s;
+    if (auto s = CheckRange("spec.method_options.tau_step", o->tau_step().value(), 0, 1e6); !s.ok())
+      return s;
+    if (o->omega_strategy() == pb::OMEGA_STRATEGY_EPSILON_GREEDY) {
+      if (!o->has_omega_greedy_probability())
+        o->mutable_omega_greedy_probability()->set_value(epsilon.epsilon.start);
+      if (!o->has_omega_greedy_probability_step())
+        o->mutable_omega_greedy_probability_step()->set_value(epsilon.epsilon.step);
+      if (auto s = CheckRange("spec.method_options.omega_greedy_probability",
+                              o->omega_greedy_probability().value(), 0, 1);
+          !s.ok())
+        return s;
+      if (auto s = CheckRange("spec.method_options.omega_greedy_probability_step",
+                              o->omega_greedy_probability_step().value(), 0, 1);
+          !s.ok())
+        return s;
+    } else if (o->has_omega_greedy_probability() || o->has_omega_greedy_probability_step()) {
+      return Invalid("spec.method_options.omega_greedy_probability",
+                     "is only for OMEGA_STRATEGY_EPSILON_GREEDY");
+    }
+  }
+  if (!pb::LibraryRule_IsValid(spec.library())) {
+    return Invalid("spec.library", absl::StrCat("is ", spec.library(),
+                                                "; it must be one of LIBRARY_RULE_ALWAYS, "
+                                                "LIBRARY_RULE_NEVER, LIBRARY_RULE_NOVEL"));
+  }
+  if (spec.library() == pb::LIBRARY_RULE_UNSPECIFIED) spec.set_library(pb::LIBRARY_RULE_ALWAYS);
+  if (spec.library() == pb::LIBRARY_RULE_NOVEL) {
+    if (!spec.has_library_delta()) spec.mutable_library_delta()->set_value(LibraryConfig{}.delta);
+    if (auto s = CheckRange("spec.library_delta", spec.library_delta().value(), 0, 1); !s.ok())
+      return s;
+  } else if (spec.has_library_delta()) {
+    return Invalid("spec.library_delta", "is only for LIBRARY_RULE_NOVEL");
+  }
+  return absl::OkStatus();
+}
+
+// Whether n candidates fit the method's budget of K_s selection trials.
+bool CandidatesFit(const pb::JobSpec& spec, int n) {
+  if (n > kMaxJobCandidates) return false;
+  const int ks = spec.selection_trials().value();
+  switch (spec.method()) {
+    case pb::REUSE_METHOD_BANDIT:
+      return BanditMinSelectionTrials(n) <= ks;
+    case pb::REUSE_METHOD_PRQ:
+      return true;
+    default:
+      return n <= ks;
+  }
+}
+
+// Every policy of the domain, as the prior sees it (metadata only).
+absl::StatusOr<std::vector<LibraryEntry>> LibraryOf(Store& store, const std::string& domain_id,
+                                                    int num_states) {
+  std::vector<LibraryEntry> library;
+  PolicyFilter filter;
+  filter.domain_id = domain_id;
+  std::string after;
+  do {
+    auto page = store.ListPolicies(filter, 1000, after);
+    if (!page.ok()) return page.status();
+    for (const pb::Policy& p : page->items) {
+      LibraryEntry e;
+      e.id = p.name();
+      e.num_states = p.num_states() > 0 ? p.num_states() : num_states;
+      for (const pb::Cell& c : p.task().goals()) e.goals.push_back(Cell{c.x(), c.y()});
+      for (const auto& [key, value] : p.labels()) e.labels.push_back(absl::StrCat(key, "=", value));
+      library.push_back(std::move(e));
+    }
+    after = page->next_key;
+  } while (!after.empty());
+  return library;
 }
 
 }  // namespace
@@ -198,6 +318,8 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
   if (auto task = TaskFromProto("spec.task", spec.task(), *map, limits.max_goals); !task.ok())
     return task.status();
 
+  spec.clear_prior();  // Output only.
+  if (auto s = ResolveMethod(spec); !s.ok()) return s;
   if (spec.from_scratch() && spec.candidate_policies_size() > 0) {
     return Invalid("spec.candidate_policies", "must be empty when spec.from_scratch is set");
   }
@@ -224,12 +346,50 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
   if (!spec.from_scratch() && spec.candidate_policies_size() == 0) {
     auto ids = store.PolicyIdsOfDomain(*domain_id);
     if (!ids.ok()) return ids.status();
-    if (static_cast<int>(ids->size()) > kMaxJobCandidates) ids->resize(kMaxJobCandidates);
-    for (const std::string& id : *ids) spec.add_candidate_policies(PolicyName(id));
     // An empty library: learn from scratch, as the algorithm does for n = 0.
-    if (ids->empty()) spec.set_from_scratch(true);
+    if (ids->empty()) {
+      spec.set_from_scratch(true);
+      spec.set_method(pb::REUSE_METHOD_SCRATCH);
+      spec.clear_method_options();
+    }
+    if (auto s = ResolveTrials(spec, 0); !s.ok()) return s;
+    if (CandidatesFit(spec, static_cast<int>(ids->size()))) {
+      for (const std::string& id : *ids) spec.add_candidate_policies(PolicyName(id));
+    } else {
+      auto library = LibraryOf(store, *domain_id, map->num_cells());
+      if (!library.ok()) return library.status();
+      // More than the budget fits: the prior's top m, ranked on metadata.
+      auto task = TaskFromProto("spec.task", spec.task(), *map, limits.max_goals);
+      if (!task.ok()) return task.status();
+      const PriorConfig prior_config;
+      const int m =
+          std::min(PriorCandidateCount(MethodConfigOf(spec), prior_config), kMaxJobCandidates);
+      auto ranking = RankLibrary(*map, *task, *library, prior_config, m);
+      if (!ranking.ok()) return ranking.status();
+      pb::LibraryPrior* prior = spec.mutable_prior();
+      prior->set_library_size(ranking->library_size);
+      prior->set_not_considered(ranking->not_considered + ranking->other_domain);
+      prior->set_summary(ranking->summary);
+      for (const RankedEntry& r : ranking->considered) {
+        const LibraryEntry& e = (*library)[r.entry];
+        spec.add_candidate_policies(e.id);
+        pb::ConsideredPolicy* c = prior->add_considered();
+        c->set_policy(e.id);
+        c->set_goal_distance(std::isfinite(r.goal_distance) ? r.goal_distance : -1);
+        c->set_labels_matched(r.labels_matched);
+        c->set_reason(r.reason);
+      }
+    }
   }
   if (auto s = ResolveTrials(spec, spec.candidate_policies_size()); !s.ok()) return s;
+  if (spec.method() == pb::REUSE_METHOD_BANDIT &&
+      BanditMinSelectionTrials(spec.candidate_policies_size()) > spec.selection_trials().value()) {
+    return Invalid(
+        "spec.selection_trials",
+        absl::StrCat("(K_s) is ", spec.selection_trials().value(), " but the bandit needs ",
+                     BanditMinSelectionTrials(spec.candidate_policies_size()), " for ",
+                     spec.candidate_policies_size(), " candidate policies"));
+  }
   const int64_t memory = EstimateJobMemoryBytes(spec.candidate_policies_size(), map->num_cells());
   if (memory > limits.max_job_memory_bytes) {
     return absl::ResourceExhaustedError(absl::StrCat(
@@ -278,6 +438,63 @@ PolicyReuseConfig PolicyReuseConfigOf(const pb::JobSpec& spec) {
   config.upsilon = spec.upsilon().value();
   config.selection_trials = spec.selection_trials().value();
   config.reuse_trials = spec.reuse_trials().value();
+  return config;
+}
+
+MethodConfig MethodConfigOf(const pb::JobSpec& spec) {
+  const PolicyReuseConfig table2 = PolicyReuseConfigOf(spec);
+  MethodConfig config;
+  switch (spec.method()) {
+    case pb::REUSE_METHOD_PRQ:
+      config.kind = MethodKind::kPrq;
+      break;
+    case pb::REUSE_METHOD_BANDIT:
+      config.kind = MethodKind::kBandit;
+      break;
+    case pb::REUSE_METHOD_SCRATCH:
+      config.kind = MethodKind::kScratch;
+      break;
+    default:
+      config.kind = MethodKind::kTable2;
+  }
+  config.learning = table2.learning;
+  config.psi = table2.psi;
+  config.upsilon = table2.upsilon;
+  config.selection_trials = table2.selection_trials;
+  config.reuse_trials = table2.reuse_trials;
+  if (spec.has_method_options()) {
+    const pb::MethodOptions& o = spec.method_options();
+    PrqOptions prq = config.prq;
+    if (o.has_tau_initial()) prq.tau.start = o.tau_initial().value();
+    if (o.has_tau_step()) prq.tau.step = o.tau_step().value();
+    if (o.omega_strategy() == pb::OMEGA_STRATEGY_EPSILON_GREEDY) {
+      prq.omega = PaperStrategy(StrategyKind::kEpsilonGreedy);
+      if (o.has_omega_greedy_probability())
+        prq.omega.epsilon.start = o.omega_greedy_probability().value();
+      if (o.has_omega_greedy_probability_step())
+        prq.omega.epsilon.step = o.omega_greedy_probability_step().value();
+    } else if (o.omega_strategy() == pb::OMEGA_STRATEGY_GREEDY) {
+      prq.omega = PaperStrategy(StrategyKind::kGreedy);
+    }
+    config.prq = prq;
+    config.bandit.reuse = prq;
+  }
+  return config;
+}
+
+LibraryConfig LibraryConfigOf(const pb::JobSpec& spec) {
+  LibraryConfig config;
+  switch (spec.library()) {
+    case pb::LIBRARY_RULE_NEVER:
+      config.rule = LibraryRule::kNever;
+      break;
+    case pb::LIBRARY_RULE_NOVEL:
+      config.rule = LibraryRule::kNovel;
+      break;
+    default:
+      config.rule = LibraryRule::kAlways;
+  }
+  if (spec.has_library_delta()) config.delta = spec.library_delta().value();
   return config;
 }
 

@@ -9,8 +9,10 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "common/grid_map.h"
+#include "common/library_decision.h"
 #include "common/policy_reuse.h"
 #include "common/q_table.h"
+#include "common/reuse_method.h"
 #include "common/task.h"
 #include "policyreuse/v1/policy_reuse.pb.h"
 #include "server/store.h"
@@ -64,9 +66,15 @@ absl::StatusOr<QTable> QTableFromProto(absl::string_view field, const pb::QTable
                                        int expected_states);
 
 // Checks `spec` and returns it with every default filled in: trial counts,
-// learning parameters, the seed (drawn at random when unset), and the
-// candidates (every policy of the domain when none are named; none, with
-// from_scratch set, when the library has no policy for the domain).
+// learning parameters, the seed (drawn at random when unset), the method
+// and its options (from the core's MethodConfig), the library rule and
+// delta (from LibraryConfig), and the candidates: every policy of the domain
+// when none are named, or, when the domain has more than the method's budget
+// fits (table2: K_s; bandit: BanditMinSelectionTrials; any: at most
+// kMaxJobCandidates), the top m of the prior (library_prior.h), recorded in
+// spec.prior; none, with from_scratch set and method SCRATCH, when the
+// library has no policy for the domain. Errors name the field
+// (INVALID_ARGUMENT for a value out of range or an unknown enum value).
 // RESOURCE_EXHAUSTED when the job's estimated memory exceeds
 // limits.max_job_memory_bytes.
 absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& spec, Store& store,
@@ -75,6 +83,10 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& spec, Store& sto
 // The core's configuration for a normalized spec: what the job runs, and
 // what a spec that NormalizeJobSpec accepted must pass.
 PolicyReuseConfig PolicyReuseConfigOf(const pb::JobSpec& spec);
+// The same as a ReuseMethod's config (reuse_method.h); kind from spec.method.
+MethodConfig MethodConfigOf(const pb::JobSpec& spec);
+// The job's library rule (library_decision.h).
+LibraryConfig LibraryConfigOf(const pb::JobSpec& spec);
 
 }  // namespace policy_reuse::server
 
