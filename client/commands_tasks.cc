@@ -38,7 +38,20 @@ struct SubmitFlags {
   std::string request_id;
   bool follow = false;
   int max_reconnects = 8;
+  std::string method;  // table2, prq, bandit, scratch; empty: the server's.
+  double tau_initial = 0;
+  double tau_step = 0;
+  std::string omega;  // greedy, epsilon-greedy; empty: the server's.
+  double omega_greedy_probability = 0;
+  double omega_greedy_probability_step = 0;
+  std::string library;  // always, never, novel; empty: the server's.
+  double delta = 0;
 
+  CLI::Option* tau_initial_opt = nullptr;
+  CLI::Option* tau_step_opt = nullptr;
+  CLI::Option* omega_greedy_probability_opt = nullptr;
+  CLI::Option* omega_greedy_probability_step_opt = nullptr;
+  CLI::Option* delta_opt = nullptr;
   CLI::Option* total_trials_opt = nullptr;
   CLI::Option* selection_trials_opt = nullptr;
   CLI::Option* reuse_trials_opt = nullptr;
@@ -91,6 +104,26 @@ absl::StatusOr<pb::JobSpec> BuildSpec(const SubmitFlags& flags) {
   absl::StatusOr<std::map<std::string, std::string>> labels = ParseLabels(flags.labels);
   if (!labels.ok()) return labels.status();
   spec.mutable_policy_labels()->insert(labels->begin(), labels->end());
+  // The CLI's names are the enums' without their prefix, lowercase.
+  if (flags.method == "table2") spec.set_method(pb::REUSE_METHOD_TABLE2);
+  if (flags.method == "prq") spec.set_method(pb::REUSE_METHOD_PRQ);
+  if (flags.method == "bandit") spec.set_method(pb::REUSE_METHOD_BANDIT);
+  if (flags.method == "scratch") spec.set_method(pb::REUSE_METHOD_SCRATCH);
+  pb::MethodOptions options;
+  if (*flags.tau_initial_opt) options.mutable_tau_initial()->set_value(flags.tau_initial);
+  if (*flags.tau_step_opt) options.mutable_tau_step()->set_value(flags.tau_step);
+  if (flags.omega == "greedy") options.set_omega_strategy(pb::OMEGA_STRATEGY_GREEDY);
+  if (flags.omega == "epsilon-greedy")
+    options.set_omega_strategy(pb::OMEGA_STRATEGY_EPSILON_GREEDY);
+  if (*flags.omega_greedy_probability_opt)
+    options.mutable_omega_greedy_probability()->set_value(flags.omega_greedy_probability);
+  if (*flags.omega_greedy_probability_step_opt)
+    options.mutable_omega_greedy_probability_step()->set_value(flags.omega_greedy_probability_step);
+  if (options.ByteSizeLong() > 0) *spec.mutable_method_options() = options;
+  if (flags.library == "always") spec.set_library(pb::LIBRARY_RULE_ALWAYS);
+  if (flags.library == "never") spec.set_library(pb::LIBRARY_RULE_NEVER);
+  if (flags.library == "novel") spec.set_library(pb::LIBRARY_RULE_NOVEL);
+  if (*flags.delta_opt) spec.mutable_library_delta()->set_value(flags.delta);
   return spec;
 }
 
@@ -165,6 +198,33 @@ void AddTaskCommands(CLI::App& app, Action& action) {
       submit->add_option("--gamma", flags->gamma, "Discount in [0,1] (default 0.95)");
   flags->seed_opt =
       submit->add_option("--seed", flags->seed, "Random seed (default: the server picks one)");
+  submit
+      ->add_option("--method", flags->method,
+                   "How to learn: table2 (the paper's, default), prq, bandit, scratch "
+                   "(docs/methods.md)")
+      ->check(CLI::IsMember({"table2", "prq", "bandit", "scratch"}));
+  flags->tau_initial_opt =
+      submit->add_option("--tau-initial", flags->tau_initial,
+                         "prq/bandit: the softmax's tau at episode 0 (default 0)");
+  flags->tau_step_opt = submit->add_option("--tau-step", flags->tau_step,
+                                           "prq/bandit: delta tau per episode (default 0.05)");
+  submit
+      ->add_option("--omega", flags->omega,
+                   "prq/bandit: how the new policy acts: greedy (default) or epsilon-greedy")
+      ->check(CLI::IsMember({"greedy", "epsilon-greedy"}));
+  flags->omega_greedy_probability_opt = submit->add_option(
+      "--omega-greedy-probability", flags->omega_greedy_probability,
+      "--omega epsilon-greedy: probability of the greedy action at episode 0 (default 0)");
+  flags->omega_greedy_probability_step_opt =
+      submit->add_option("--omega-greedy-probability-step", flags->omega_greedy_probability_step,
+                         "--omega epsilon-greedy: its growth per episode (default 0.0005)");
+  submit
+      ->add_option("--library", flags->library,
+                   "Whether the learned policy joins the library: always (default), never, or "
+                   "novel (only if no past policy reaches delta times its gain)")
+      ->check(CLI::IsMember({"always", "never", "novel"}));
+  flags->delta_opt =
+      submit->add_option("--delta", flags->delta, "--library novel: delta in [0,1] (default 0.5)");
   submit->add_flag("--skip-library", flags->skip_library,
                    "Do not add the learned policy to the library");
   submit->add_option("--policy-id", flags->policy_id,

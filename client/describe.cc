@@ -3,6 +3,8 @@
 #include <map>
 #include <sstream>
 
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
@@ -69,16 +71,63 @@ std::string ScoresTable(const pb::JobResult& result) {
   return text;
 }
 
+// Each candidate's W with its 95 % interval and trials, the chosen marked.
+std::string CandidatesTable(const pb::JobResult& result) {
+  Table table({"POLICY", "W", "95% INTERVAL", "TRIALS", ""});
+  for (const pb::CandidateReport& c : result.candidates()) {
+    std::string note = c.chosen() ? "(chosen)" : "";
+    if (c.dropped_after_round() > 0)
+      note = absl::StrCat("dropped after round ", c.dropped_after_round());
+    table.AddRow({c.policy(), FormatGain(c.w()),
+                  absl::StrCat("[", FormatGain(c.w_low()), ", ", FormatGain(c.w_high()), "]"),
+                  absl::StrCat(c.trials()), note});
+  }
+  std::ostringstream out;
+  table.Print(out);
+  std::string text = out.str();
+  if (!text.empty() && text.back() == '\n') text.pop_back();
+  return text;
+}
+
+std::string MethodName(pb::ReuseMethod method) {
+  if (method == pb::REUSE_METHOD_UNSPECIFIED) return "table2";
+  std::string name = pb::ReuseMethod_Name(method);
+  if (name.empty())
+    return absl::StrCat("METHOD_", static_cast<int>(method));  // From a newer server.
+  return absl::AsciiStrToLower(absl::StripPrefix(name, "REUSE_METHOD_"));
+}
+
 void AddResult(Details& details, const pb::JobResult& result) {
+  details.Add("Method", MethodName(result.method()));
   details.Add("Chosen policy", result.chosen_policy().empty() ? "none (learned from scratch)"
                                                               : result.chosen_policy());
-  details.Add("Learned policy", result.learned_policy().empty() ? "not stored (--skip-library)"
-                                                                : result.learned_policy());
+  std::string not_stored = "not stored (--skip-library)";
+  if (result.has_library_decision() &&
+      !absl::StrContains(result.library_decision().reason(), "skip_library")) {
+    not_stored =
+        absl::StrCat("not stored (",
+                     absl::AsciiStrToLower(absl::StripPrefix(
+                         pb::LibraryRule_Name(result.library_decision().rule()), "LIBRARY_RULE_")),
+                     ")");
+  }
+  details.Add("Learned policy",
+              result.learned_policy().empty() ? not_stored : result.learned_policy());
+  if (result.has_library_decision())
+    details.Add("Library decision", result.library_decision().reason());
   details.Add("Average gain", FormatGain(result.average_gain()));
   details.Add("Test gain",
               absl::StrCat(FormatGain(result.test_gain()), " (greedy, ",
                            absl::StrFormat("%.1f", result.test_steps()), " steps on average)"));
-  if (!result.scores().empty()) details.Add("Scores", ScoresTable(result));
+  if (!result.candidates().empty()) {
+    details.Add("Candidates", CandidatesTable(result));
+  } else if (!result.scores().empty()) {
+    details.Add("Scores", ScoresTable(result));  // A job of a server before issue 8.
+  }
+  if (result.new_policy().trials() > 0) {
+    const pb::CandidateReport& self = result.new_policy();
+    details.Add("New policy", absl::StrCat("W ", FormatGain(self.w()), " over ", self.trials(),
+                                           " trials of its own"));
+  }
 }
 
 }  // namespace
@@ -122,7 +171,9 @@ void PrintJobDetails(std::ostream& out, const pb::Job& job) {
   for (const std::string& warning : job.warnings()) details.Add("Warning", warning);
   details.Add("Domain", spec.domain());
   details.Add("Goals", FormatTask(spec.task()));
+  details.Add("Method", MethodName(spec.method()));
   details.Add("Candidates", Candidates(spec));
+  if (spec.has_prior()) details.Add("Prior", spec.prior().summary());
   details.Add("Trials", Trials(spec));
   details.Add("Parameters", Parameters(spec));
   details.Add("Seed", spec.has_seed() ? absl::StrCat(spec.seed().value()) : "chosen by the server");

@@ -154,7 +154,11 @@ async function main() {
   if (job.state !== 'JOB_STATE_SUCCEEDED') return 2;
   const r = job.result;
   console.log(`chosen policy:  ${r.chosen_policy || '(from scratch)'}`);
-  for (const s of r.scores) console.log(`  W(${s.policy}) = ${s.similarity.toFixed(4)}`);
+  // W_i with its trials and 95 % interval.
+  for (const c of r.candidates) {
+    console.log(`  W(${c.policy}) = ${c.w.toFixed(4)} [${c.w_low.toFixed(4)}, ` +
+                `${c.w_high.toFixed(4)}] over ${c.trials} trials${c.chosen ? ' (chosen)' : ''}`);
+  }
   console.log(`learned policy: ${r.learned_policy || '(not stored)'}`);
   console.log(`average gain:   ${r.average_gain.toFixed(4)}`);
   console.log(`test gain:      ${r.test_gain.toFixed(4)} (${r.test_steps.toFixed(1)} steps)`);

@@ -165,8 +165,10 @@ def main():
             print(f"state:          {pb.JobState.Name(job.state)}{error}")
             if job.state == pb.JOB_STATE_SUCCEEDED:
                 print(f"chosen policy:  {r.chosen_policy or '(from scratch)'}")
-                for s in r.scores:
-                    print(f"  W({s.policy}) = {s.similarity:.4f}")
+                for c in r.candidates:  # W_i with its trials and 95 % interval.
+                    mark = " (chosen)" if c.chosen else ""
+                    print(f"  W({c.policy}) = {c.w:.4f} [{c.w_low:.4f}, {c.w_high:.4f}]"
+                          f" over {c.trials} trials{mark}")
                 print(f"learned policy: {r.learned_policy or '(not stored)'}")
                 print(f"average gain:   {r.average_gain:.4f}")
                 print(f"test gain:      {r.test_gain:.4f} ({r.test_steps:.1f} steps)")

@@ -128,6 +128,15 @@ has "reuse chosen" "$OUT" "Chosen policy:   policies/src"
 has "reuse scores" "$OUT" "(chosen)"
 has "reuse skip library" "$OUT" "not stored (--skip-library)"
 
+run "prq follow" 0 submit-task --domain office --goal 12,15 --candidate src --method prq \
+  --tau-step 0.1 --total-trials 300 --library never --seed 3 --follow
+has "prq candidates" "$OUT" "95% INTERVAL"
+has "prq chosen" "$OUT" "(chosen)"
+has "prq never" "$OUT" "not stored (never)"
+run "bad method" 1 submit-task --domain office --goal 12,15 --method fancy
+run "delta out of range" 13 submit-task --domain office --goal 12,15 --library novel --delta 2
+has "delta out of range names the field" "$ERR" "spec.library_delta"
+
 run "submit no follow" 0 submit-task --domain office --goal 3,3 --from-scratch \
   --total-trials 100 --request-id once
 JOB=$OUT

@@ -8,6 +8,7 @@ add_executable(pr_service_tests
   library_test.cc
   lifecycle_test.cc
   limits_test.cc
+  methods_test.cc
   priority_test.cc
   protocol_test.cc
   reflection_client.cc

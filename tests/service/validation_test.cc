@@ -54,7 +54,14 @@ TEST_F(ValidationTest, SubmitTaskRejectsBadSpecs) {
        grpc::StatusCode::INVALID_ARGUMENT, "spec.horizon"},
       {"absurd trials", [](pb::JobSpec& s) { s.mutable_total_trials()->set_value(2000000000); },
        grpc::StatusCode::INVALID_ARGUMENT, "spec.total_trials"},
-      {"K_s below n", [](pb::JobSpec& s) { s.mutable_selection_trials()->set_value(3); },
+      // With candidates named (a default submit takes the prior's top m
+      // instead: methods_test.cc).
+      {"K_s below n",
+       [](pb::JobSpec& s) {
+         for (int i = 1; i <= 4; ++i)
+           s.add_candidate_policies("policies/omega" + std::to_string(i));
+         s.mutable_selection_trials()->set_value(3);
+       },
        grpc::StatusCode::INVALID_ARGUMENT, "spec.selection_trials"},
       {"K != K_s + K_r",
        [](pb::JobSpec& s) {

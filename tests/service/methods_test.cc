@@ -1,0 +1,288 @@
+// The reuse methods through the API (issue 8, phase 2), on real prserver
+// processes: every method ends SUCCEEDED with its per-candidate report, PRQ
+// picks a similar policy on office, a default submit works on a library
+// larger than K_s (the prior takes the top m), PLPR's `novel` rule drops a
+// near-duplicate and keeps a novel policy, a prq job restarted mid-run ends
+// with the result of an uninterrupted one, and bad values are
+// INVALID_ARGUMENT naming the field.
+#include <chrono>
+#include <cstdlib>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/office.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/service/test_util.h"
+
+namespace policy_reuse::testing {
+namespace {
+
+using ::testing::AnyOf;
+using ::testing::HasSubstr;
+
+class MethodsTest : public ServiceTest {
+ protected:
+  pb::Job RunToEnd(const pb::JobSpec& spec) {
+    const pb::Job job = Submit(*stub_, spec);
+    return WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
+  }
+
+  grpc::Status TrySubmit(const pb::JobSpec& spec) {
+    pb::SubmitTaskRequest request;
+    *request.mutable_spec() = spec;
+    grpc::ClientContext context;
+    pb::Job job;
+    return stub_->SubmitTask(&context, request, &job);
+  }
+
+  int PolicyCount() {
+    pb::ListPoliciesRequest request;
+    request.set_page_size(1000);
+    grpc::ClientContext context;
+    pb::ListPoliciesResponse response;
+    EXPECT_TRUE(stub_->ListPolicies(&context, request, &response).ok());
+    return response.policies_size();
+  }
+};
+
+pb::JobSpec MethodSpec(pb::ReuseMethod method, uint64_t seed = 7) {
+  pb::JobSpec spec = OfficeSpec(12, 15, seed);
+  spec.set_method(method);
+  spec.set_skip_library(true);
+  return spec;
+}
+
+TEST_F(MethodsTest, EveryMethodSucceedsWithItsCandidateReport) {
+  ImportOfficeLibrary(*stub_);
+  for (const pb::ReuseMethod method : {pb::REUSE_METHOD_TABLE2, pb::REUSE_METHOD_PRQ,
+                                       pb::REUSE_METHOD_BANDIT, pb::REUSE_METHOD_SCRATCH}) {
+    SCOPED_TRACE(pb::ReuseMethod_Name(method));
+    const pb::Job job = RunToEnd(MethodSpec(method));
+    ASSERT_EQ(job.state(), pb::JOB_STATE_SUCCEEDED) << job.error().message();
+    const pb::JobResult& r = job.result();
+    EXPECT_EQ(r.method(), method);
+    EXPECT_EQ(job.spec().method(), method);
+    EXPECT_FALSE(r.has_library_decision() && r.library_decision().keep());  // skip_library.
+    if (method == pb::REUSE_METHOD_SCRATCH) {
+      EXPECT_TRUE(job.spec().from_scratch());
+      EXPECT_EQ(r.candidates_size(), 0);
+      EXPECT_EQ(r.new_policy().trials(), 2000);
+      continue;
+    }
+    ASSERT_EQ(r.candidates_size(), 4);
+    int chosen = 0;
+    int trials = 0;
+    for (const pb::CandidateReport& c : r.candidates()) {
+      EXPECT_GT(c.trials(), 0) << c.policy();
+      EXPECT_LE(c.w_low(), c.w()) << c.policy();
+      EXPECT_GE(c.w_high(), c.w()) << c.policy();
+      EXPECT_LE(c.w_low(), c.w_high()) << c.policy();
+      trials += c.trials();
+      if (c.chosen()) {
+        ++chosen;
+        EXPECT_EQ(c.policy(), r.chosen_policy());
+      }
+    }
+    EXPECT_EQ(chosen, 1);
+    if (method == pb::REUSE_METHOD_TABLE2) {
+      for (const pb::CandidateReport& c : r.candidates()) EXPECT_EQ(c.trials(), 25);
+      EXPECT_EQ(r.scores_size(), 4);
+    }
+    if (method == pb::REUSE_METHOD_BANDIT) EXPECT_EQ(trials, 100);  // K_s, all selection.
+    if (method == pb::REUSE_METHOD_PRQ) {
+      // Every episode is a candidate's or Pi_Omega's.
+      EXPECT_EQ(trials + r.new_policy().trials(), 2000);
+    }
+  }
+}
+
+TEST_F(MethodsTest, PrqOnOfficePicksPi4OrPi1) {
+  ImportOfficeLibrary(*stub_);
+  const pb::Job job = RunToEnd(MethodSpec(pb::REUSE_METHOD_PRQ, 3));
+  ASSERT_EQ(job.state(), pb::JOB_STATE_SUCCEEDED) << job.error().message();
+  EXPECT_THAT(job.result().chosen_policy(), AnyOf("policies/omega4", "policies/omega1"));
+  // Its trial events name the policy that acted: past ones, and Pi_Omega
+  // (no candidate_policy) in the reuse phase.
+  const WatchResult watch = Watch(*stub_, job.name());
+  int omega_trials = 0;
+  int past_trials = 0;
+  for (const pb::JobEvent& e : watch.events) {
+    if (!e.has_trial()) continue;
+    (e.trial().candidate_policy().empty() ? omega_trials : past_trials) += 1;
+  }
+  EXPECT_EQ(omega_trials, job.result().new_policy().trials());
+  EXPECT_EQ(omega_trials + past_trials, 2000);
+}
+
+TEST_F(MethodsTest, DefaultSubmitOnALibraryLargerThanKsUsesThePrior) {
+  // 120 policies > K_s = 100: before issue 8 this submit was INVALID_ARGUMENT.
+  const GridMap& map = OfficeMap();
+  int imported = 0;
+  for (int y = 0; y < map.height() && imported < 119; ++y) {
+    for (int x = 0; x < map.width() && imported < 119; ++x) {
+      if (map.IsWall(x, y) || (x == 12 && (y == 15 || y == 14))) continue;
+      if (std::abs(x - 12) + std::abs(y - 15) < 6) continue;  // None near Omega but `near`.
+      ImportOffice(*stub_, "p" + std::to_string(imported), x, y,
+                   ConvergedOfficePolicy(1 + imported % 4));
+      ++imported;
+    }
+  }
+  ASSERT_EQ(imported, 119);
+  ImportOffice(*stub_, "near", 12, 14, ConvergedOfficePolicy(4));
+  pb::JobSpec spec = OfficeSpec(12, 15);
+  spec.set_skip_library(true);
+  const pb::Job job = RunToEnd(spec);
+  ASSERT_EQ(job.state(), pb::JOB_STATE_SUCCEEDED) << job.error().message();
+  const pb::JobSpec& normalized = job.spec();
+  ASSERT_TRUE(normalized.has_prior());
+  EXPECT_EQ(normalized.prior().library_size(), 120);
+  EXPECT_EQ(normalized.candidate_policies_size(), 4);  // m = K_s / 25.
+  EXPECT_EQ(normalized.prior().not_considered(), 116);
+  ASSERT_EQ(normalized.prior().considered_size(), 4);
+  EXPECT_EQ(normalized.prior().considered(0).policy(), "policies/near");
+  EXPECT_DOUBLE_EQ(normalized.prior().considered(0).goal_distance(), 1.0);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(normalized.prior().considered(i).policy(), normalized.candidate_policies(i));
+    EXPECT_FALSE(normalized.prior().considered(i).reason().empty());
+    if (i > 0) {
+      EXPECT_LE(normalized.prior().considered(i - 1).goal_distance(),
+                normalized.prior().considered(i).goal_distance());
+    }
+  }
+  EXPECT_FALSE(normalized.prior().summary().empty());
+  EXPECT_EQ(job.result().candidates_size(), 4);
+}
+
+TEST_F(MethodsTest, NovelDropsANearDuplicateAndKeepsANovelPolicy) {
+  ImportOfficeLibrary(*stub_);
+  const int before = PolicyCount();
+  // Omega_4 again, with its own policy in the library.
+  const Task omega4 = OfficePastTask(4);
+  pb::JobSpec duplicate = OfficeSpec(omega4.goals[0].x, omega4.goals[0].y, 1);
+  duplicate.set_method(pb::REUSE_METHOD_PRQ);
+  duplicate.set_library(pb::LIBRARY_RULE_NOVEL);
+  const pb::Job dropped = RunToEnd(duplicate);
+  ASSERT_EQ(dropped.state(), pb::JOB_STATE_SUCCEEDED) << dropped.error().message();
+  const pb::LibraryDecision& d = dropped.result().library_decision();
+  EXPECT_EQ(d.rule(), pb::LIBRARY_RULE_NOVEL);
+  EXPECT_FALSE(d.keep()) << d.reason();
+  EXPECT_DOUBLE_EQ(d.delta(), 0.5);
+  EXPECT_EQ(d.max_past_policy(), "policies/omega4") << d.reason();
+  EXPECT_GE(d.max_past_w(), d.threshold());
+  EXPECT_TRUE(dropped.result().learned_policy().empty());
+  EXPECT_EQ(PolicyCount(), before);
+
+  // Omega with only the two far policies: novel, kept, the decision on it.
+  pb::JobSpec far = OfficeSpec(12, 15, 1);
+  far.set_method(pb::REUSE_METHOD_PRQ);
+  far.set_library(pb::LIBRARY_RULE_NOVEL);
+  far.add_candidate_policies("policies/omega2");
+  far.add_candidate_policies("policies/omega3");
+  const pb::Job kept = RunToEnd(far);
+  ASSERT_EQ(kept.state(), pb::JOB_STATE_SUCCEEDED) << kept.error().message();
+  EXPECT_TRUE(kept.result().library_decision().keep()) << kept.result().library_decision().reason();
+  ASSERT_FALSE(kept.result().learned_policy().empty());
+  pb::GetPolicyRequest get;
+  get.set_name(kept.result().learned_policy());
+  grpc::ClientContext context;
+  pb::Policy policy;
+  ASSERT_TRUE(stub_->GetPolicy(&context, get, &policy).ok());
+  EXPECT_TRUE(policy.library_decision().keep());
+  EXPECT_EQ(policy.library_decision().reason(), kept.result().library_decision().reason());
+  EXPECT_EQ(PolicyCount(), before + 1);
+}
+
+TEST_F(MethodsTest, NeverStoresNothingAndSaysWhy) {
+  ImportOfficeLibrary(*stub_);
+  const int before = PolicyCount();
+  pb::JobSpec spec = OfficeSpec(12, 15);
+  spec.set_library(pb::LIBRARY_RULE_NEVER);
+  const pb::Job job = RunToEnd(spec);
+  ASSERT_EQ(job.state(), pb::JOB_STATE_SUCCEEDED) << job.error().message();
+  EXPECT_FALSE(job.result().library_decision().keep());
+  EXPECT_EQ(job.result().library_decision().rule(), pb::LIBRARY_RULE_NEVER);
+  EXPECT_TRUE(job.result().learned_policy().empty());
+  EXPECT_EQ(PolicyCount(), before);
+}
+
+TEST_F(MethodsTest, RestartedPrqJobEndsAsAnUninterruptedOne) {
+  ImportOfficeLibrary(*stub_);
+  pb::JobSpec spec = MethodSpec(pb::REUSE_METHOD_PRQ, 11);
+  spec.mutable_total_trials()->set_value(400'000);
+  const pb::Job reference = RunToEnd(spec);
+  ASSERT_EQ(reference.state(), pb::JOB_STATE_SUCCEEDED) << reference.error().message();
+
+  const pb::Job job = Submit(*stub_, spec);
+  // Restart while it runs.
+  for (int i = 0; i < 3000; ++i) {
+    grpc::ClientContext context;
+    pb::GetJobRequest get;
+    get.set_name(job.name());
+    pb::Job now;
+    ASSERT_TRUE(stub_->GetJob(&context, get, &now).ok());
+    if (now.progress().trials_done() > 1000) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  Restart();
+  const pb::Job resumed = WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
+  ASSERT_EQ(resumed.state(), pb::JOB_STATE_SUCCEEDED) << resumed.error().message();
+  ASSERT_GE(resumed.restarts(), 1) << "the job ended before the restart; make it longer";
+  EXPECT_EQ(resumed.result().chosen_policy(), reference.result().chosen_policy());
+  EXPECT_EQ(resumed.result().average_gain(), reference.result().average_gain());
+  EXPECT_EQ(resumed.result().test_gain(), reference.result().test_gain());
+  ASSERT_EQ(resumed.result().candidates_size(), reference.result().candidates_size());
+  for (int i = 0; i < resumed.result().candidates_size(); ++i) {
+    EXPECT_EQ(resumed.result().candidates(i).w(), reference.result().candidates(i).w());
+    EXPECT_EQ(resumed.result().candidates(i).trials(), reference.result().candidates(i).trials());
+  }
+  // The resumed job's events are one gapless sequence.
+  const WatchResult watch = WatchBatches(*stub_, job.name());
+  ExpectGapless(watch.events);
+  EXPECT_EQ(CountTrialEvents(watch.events), 400'000);
+}
+
+TEST_F(MethodsTest, BadValuesAreInvalidArgumentNamingTheField) {
+  ImportOfficeLibrary(*stub_);
+  const auto expect_invalid = [&](const pb::JobSpec& spec, const std::string& field) {
+    const grpc::Status s = TrySubmit(spec);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << field;
+    EXPECT_THAT(s.error_message(), HasSubstr(field));
+  };
+  pb::JobSpec spec = OfficeSpec(12, 15);
+  spec.set_method(static_cast<pb::ReuseMethod>(99));
+  expect_invalid(spec, "spec.method");
+  spec = OfficeSpec(12, 15);
+  spec.set_library(static_cast<pb::LibraryRule>(42));
+  expect_invalid(spec, "spec.library");
+  spec = OfficeSpec(12, 15);
+  spec.set_library(pb::LIBRARY_RULE_NOVEL);
+  spec.mutable_library_delta()->set_value(1.5);
+  expect_invalid(spec, "spec.library_delta");
+  spec = OfficeSpec(12, 15);
+  spec.mutable_library_delta()->set_value(0.5);  // Only with novel.
+  expect_invalid(spec, "spec.library_delta");
+  spec = OfficeSpec(12, 15);
+  spec.mutable_method_options()->mutable_tau_step()->set_value(0.1);  // table2 has none.
+  expect_invalid(spec, "spec.method_options");
+  spec = MethodSpec(pb::REUSE_METHOD_PRQ);
+  spec.mutable_method_options()->mutable_tau_step()->set_value(-1);
+  expect_invalid(spec, "spec.method_options.tau_step");
+  spec = MethodSpec(pb::REUSE_METHOD_PRQ);
+  spec.mutable_method_options()->set_omega_strategy(static_cast<pb::OmegaStrategy>(7));
+  expect_invalid(spec, "spec.method_options.omega_strategy");
+  spec = MethodSpec(pb::REUSE_METHOD_BANDIT);
+  spec.set_from_scratch(true);
+  expect_invalid(spec, "spec.from_scratch");
+
+  // And the defaults a prq job gets are the core's, filled in.
+  const pb::Job job = Submit(*stub_, MethodSpec(pb::REUSE_METHOD_PRQ));
+  EXPECT_EQ(job.spec().method_options().omega_strategy(), pb::OMEGA_STRATEGY_GREEDY);
+  EXPECT_DOUBLE_EQ(job.spec().method_options().tau_step().value(), 0.05);
+  EXPECT_DOUBLE_EQ(job.spec().method_options().tau_initial().value(), 0.0);
+  EXPECT_EQ(job.spec().library(), pb::LIBRARY_RULE_ALWAYS);
+}
+
+}  // namespace
+}  // namespace policy_reuse::testing
