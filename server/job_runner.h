@@ -13,6 +13,17 @@
 // a checkpoint can be taken within two trials (else the next start resumes
 // from the latest one).
 //
+// The method (spec.method, reuse_method.h): table2 and scratch run
+// RunPolicyReuse itself (Table 2, with n = 0 for scratch), which is what
+// Table2Method runs too, so that they keep the checkpoints above. prq and
+// bandit run through the ReuseMethod interface and take no checkpoint yet: a
+// resumed prq or bandit job starts over from its first trial with its seed,
+// regenerating and dropping what was stored, and so ends with the result an
+// uninterrupted run has. At the end the result holds each candidate's W_i,
+// trials and 95 % interval and the chosen one, and the library decision
+// (library_decision.h, spec.library) decides whether the learned policy is
+// stored; the decision is recorded on the job and on the policy.
+//
 // The job's end is one transaction (job_lifecycle.h, finish): the terminal
 // state change is always the job's last event, numbered after everything
 // stored; `completed` is stored only together with the learned policy.
