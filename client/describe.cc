@@ -112,8 +112,7 @@ void AddResult(Details& details, const pb::JobResult& result) {
   }
   details.Add("Learned policy",
               result.learned_policy().empty() ? not_stored : result.learned_policy());
-  if (result.has_library_decision())
-    details.Add("Decision", result.library_decision().reason());
+  if (result.has_library_decision()) details.Add("Decision", result.library_decision().reason());
   details.Add("Average gain", FormatGain(result.average_gain()));
   details.Add("Test gain",
               absl::StrCat(FormatGain(result.test_gain()), " (greedy, ",
