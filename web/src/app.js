@@ -53,11 +53,14 @@ function askToken() {
 }
 
 // --- Jobs ---
+const METHODS = { REUSE_METHOD_TABLE2: 'Policy Reuse (Table 2)', REUSE_METHOD_PRQ: 'PRQ-learning',
+  REUSE_METHOD_BANDIT: 'successive halving + PRQ', REUSE_METHOD_SCRATCH: 'from scratch' };
 function method(spec) {
   if (!spec) return '';
-  if (spec.fromScratch) return 'from scratch';
+  if (spec.fromScratch && (!spec.method || spec.method === 'REUSE_METHOD_UNSPECIFIED')) return 'from scratch';
+  const name = METHODS[spec.method] || 'Policy Reuse';
   const n = (spec.candidatePolicies || []).length;
-  return n ? `Policy Reuse (${n} candidates)` : 'Policy Reuse';
+  return n && spec.method !== 'REUSE_METHOD_SCRATCH' ? `${name}, ${n} candidates` : name;
 }
 function progressCell(job) {
   const p = job.progress || {};
@@ -236,7 +239,9 @@ async function submitPage() {
     <label>Domain <select id="domain">${domains.map((d) => `<option value="${esc(d.name)}">${esc(d.name)}</option>`).join('')}</select></label>
     <label>Goal cells: click the map (again to remove)</label><canvas class="map" id="goal-map"></canvas>
     <p id="goals-text">none</p>
-    <label>Method <select id="method"><option value="reuse">Policy Reuse over the library</option><option value="scratch">Learn from scratch</option></select></label>
+    <label>Method <select id="method"><option value="REUSE_METHOD_TABLE2">Policy Reuse over the library (Table 2)</option>
+      <option value="REUSE_METHOD_PRQ">PRQ-learning</option><option value="REUSE_METHOD_BANDIT">Successive halving + PRQ</option>
+      <option value="scratch">Learn from scratch</option></select></label>
     <label>Total trials (K) <input id="trials" type="number" min="1" max="1000000" value="2000"></label>
     <label>Selection trials (K<sub>s</sub>, blank: default) <input id="selection" type="number" min="0"></label>
     <p><button id="submit-button">Submit</button> <span id="submit-error" class="error"></span></p></form>`;
@@ -260,7 +265,7 @@ async function submitPage() {
   $('#submit').onsubmit = async (ev) => {
     ev.preventDefault();
     const spec = { domain: $('#domain').value, task: { goals: goals.map(([x, y]) => ({ x, y })) }, totalTrials: Number($('#trials').value) };
-    if ($('#method').value === 'scratch') spec.fromScratch = true;
+    if ($('#method').value === 'scratch') spec.fromScratch = true; else spec.method = $('#method').value;
     if ($('#selection').value !== '') spec.selectionTrials = Number($('#selection').value);
     try {
       const job = await api('/api/jobs', { method: 'POST', body: JSON.stringify({ spec }) });
