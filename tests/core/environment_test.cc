@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/office.h"
+#include "common/office_2006.h"
 #include "common/random.h"
 #include "common/task.h"
 #include "gmock/gmock.h"
@@ -436,31 +437,6 @@ TEST(DynamicsTest, ResetWithManyGoalsUsesRemainingCells) {
 // must decide every move exactly as the reference does, boundary cases
 // included, or the learning results would change.
 
-// The follow-up paper's office (shared/domains/office-2006.map): fifteen
-// small rooms, one-cell doors and walls, so many moves graze a wall.
-constexpr char kOffice2006[] =
-    "########################\n"
-    "#.....#.....#....#.....#\n"
-    "#.....#.....#..........#\n"
-    "#.....#.....#....#.....#\n"
-    "#####.###.###.##########\n"
-    "#...#..............#...#\n"
-    "#...#..................#\n"
-    "#...#..###.######..#...#\n"
-    "#......#........#..#####\n"
-    "#####..#........#..#...#\n"
-    "#...#..##########..#...#\n"
-    "#......#...#....#..#...#\n"
-    "#...#..#...#.......#...#\n"
-    "#####..##.#######..##.##\n"
-    "#......................#\n"
-    "#......................#\n"
-    "##.####.#######.########\n"
-    "#....#......#....#.....#\n"
-    "#....#......#..........#\n"
-    "#....#......#....#.....#\n"
-    "########################\n";
-
 // A w x h map with a wall border and each inner cell a wall with probability
 // `walls`; at least two free cells.
 GridMap RandomMap(Rng& rng, int w, int h, double walls) {
@@ -580,7 +556,7 @@ TEST(FastObstacleTest, MatchesReferenceOnAGridOverTheOfficeMaps) {
     ObstacleCounts counts;
     ExpectGridMatchesReference(OfficeMap(), dynamics, counts);
     ASSERT_FALSE(HasFatalFailure());
-    ExpectGridMatchesReference(::policy_reuse::testing::ParseOrDie(kOffice2006), dynamics, counts);
+    ExpectGridMatchesReference(Office2006Map(), dynamics, counts);
     ASSERT_FALSE(HasFatalFailure());
     // Both outcomes and the edge cases are well represented.
     EXPECT_GT(counts.blocked, counts.moves / 10);
@@ -595,8 +571,7 @@ TEST(FastObstacleTest, MatchesReferenceOnRandomMovesAndMaps) {
   for (const Dynamics dynamics : {Dynamics{}, Dynamics{0.3, 0.45}}) {
     ExpectRandomMovesMatchReference(OfficeMap(), dynamics, rng, 200000, counts);
     ASSERT_FALSE(HasFatalFailure());
-    ExpectRandomMovesMatchReference(::policy_reuse::testing::ParseOrDie(kOffice2006), dynamics, rng,
-                                    200000, counts);
+    ExpectRandomMovesMatchReference(Office2006Map(), dynamics, rng, 200000, counts);
     ASSERT_FALSE(HasFatalFailure());
   }
   for (int m = 0; m < 40; ++m) {
