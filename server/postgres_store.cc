@@ -447,6 +447,9 @@ class PostgresStore final : public Store {
   absl::StatusOr<std::vector<EventBatch>> ReadEventBatches(int64_t job_id, int64_t after_sequence,
                                                            int max_rows) override;
   absl::StatusOr<int64_t> LastSequence(int64_t job_id) override;
+  absl::StatusOr<JobRecord> GetJobRecord(int64_t id) override;
+  absl::Status CopyInJob(const JobRecord& record, const std::vector<EventBatch>& events) override;
+  absl::Status CopyInPolicy(const pb::Policy& policy, const std::string& q_binary) override;
 
  private:
   enum class Isolation {
@@ -1283,6 +1286,86 @@ absl::StatusOr<int64_t> PostgresStore::LastSequence(int64_t job_id) {
   });
   if (!s.ok()) return s;
   return last;
+}
+
+// --- Moving a library ---
+
+// NOT_FOUND unless domain `id` exists.
+absl::Status DomainExists(Tx& tx, const std::string& id) {
+  if (tx.exec_params("SELECT 1 FROM domains WHERE id = $1", id).empty()) {
+    return absl::NotFoundError(absl::StrCat("domains/", id, " does not exist"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<Store::JobRecord> PostgresStore::GetJobRecord(int64_t id) {
+  JobRecord record;
+  absl::Status s = Read([&](Tx& tx) -> absl::Status {
+    record = JobRecord();
+    const pqxx::result r = tx.exec_params(
+        "SELECT data, domain_id, COALESCE(request_id, ''), COALESCE(request_fingerprint,"
+        " ''::bytea), COALESCE(damaged_data, ''::bytea) FROM jobs WHERE id = $1",
+        id);
+    if (r.empty()) return absl::NotFoundError(absl::StrCat(JobName(id), " does not exist"));
+    if (!ParseJobData(id, BytesOf(r[0][0]), &record.job)) {
+      return absl::DataLossError(absl::StrCat(JobName(id), ": the stored job does not parse"));
+    }
+    record.domain_id = r[0][1].as<std::string>();
+    record.request_id = r[0][2].as<std::string>();
+    record.request_fingerprint = BytesOf(r[0][3]);
+    record.damaged_data = BytesOf(r[0][4]);
+    return absl::OkStatus();
+  });
+  if (!s.ok()) return s;
+  return record;
+}
+
+absl::Status PostgresStore::CopyInJob(const JobRecord& record,
+                                      const std::vector<EventBatch>& events) {
+  auto id = CheckCopiedJob(record.job, events);
+  if (!id.ok()) return id.status();
+  return Write([&](Tx& tx) -> absl::Status {
+    if (auto d = DomainExists(tx, record.domain_id); !d.ok()) return d;
+    if (!tx.exec_params("SELECT 1 FROM jobs WHERE id = $1", *id).empty()) {
+      return absl::AlreadyExistsError(absl::StrCat(record.job.name(), " already exists"));
+    }
+    // The counter is the highest id this database ever gave.
+    if (*id <= tx.exec1("SELECT value FROM counters WHERE name = 'jobs'")[0].as<int64_t>()) {
+      return absl::FailedPreconditionError(
+          absl::StrCat(record.job.name(),
+                       " was a job of this database that was deleted; ids "
+                       "are never given twice"));
+    }
+    if (!record.request_id.empty()) {
+      auto earlier = JobOfRequest(tx, record.request_id);
+      if (earlier.ok()) {
+        return absl::AlreadyExistsError(absl::StrCat("the request_id of ", record.job.name(),
+                                                     " is taken by ", earlier->first.name()));
+      }
+      if (!absl::IsNotFound(earlier.status())) return earlier.status();
+    }
+    tx.exec_params(
+        "INSERT INTO jobs(id, state, domain_id, request_id, request_fingerprint, data,"
+        " damaged_data) VALUES($1, $2, $3, NULLIF($4, ''), NULLIF($5, ''::bytea), $6,"
+        " NULLIF($7, ''::bytea))",
+        *id, static_cast<int>(record.job.state()), record.domain_id, record.request_id,
+        Bytes(record.request_fingerprint), Bytes(record.job.SerializeAsString()),
+        Bytes(record.damaged_data));
+    tx.exec_params("UPDATE counters SET value = $1 WHERE name = 'jobs'", *id);
+    for (const EventBatch& batch : events) InsertEvents(tx, *id, batch);
+    return absl::OkStatus();
+  });
+}
+
+absl::Status PostgresStore::CopyInPolicy(const pb::Policy& policy, const std::string& q_binary) {
+  if (auto c = CheckCopiedPolicy(policy, q_binary); !c.ok()) return c;
+  return Write([&](Tx& tx) -> absl::Status {
+    if (auto d = DomainExists(tx, policy.domain().substr(std::string("domains/").size()));
+        !d.ok()) {
+      return d;
+    }
+    return InsertPolicyRow(tx, policy, q_binary);
+  });
 }
 
 }  // namespace

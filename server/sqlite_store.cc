@@ -1229,4 +1229,110 @@ absl::StatusOr<int64_t> SqliteStore::LastSequence(int64_t job_id) {
   return last;
 }
 
+// --- Moving a library ---
+
+namespace {
+
+// NOT_FOUND unless domain `id` exists.
+absl::Status DomainExists(Connection& db, const std::string& id) {
+  auto stmt = db.Prepare("SELECT 1 FROM domains WHERE id = ?");
+  if (!stmt.ok()) return stmt.status();
+  auto row = stmt->Bind(1, id).Step();
+  if (!row.ok()) return row.status();
+  if (!*row) return absl::NotFoundError(absl::StrCat("domains/", id, " does not exist"));
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<Store::JobRecord> SqliteStore::GetJobRecord(int64_t id) {
+  JobRecord record;
+  absl::Status s = Read([&](Connection& db) -> absl::Status {
+    auto stmt = db.Prepare(
+        "SELECT data, domain_id, COALESCE(request_id, ''), COALESCE(request_fingerprint, x''),"
+        " COALESCE(damaged_data, x'') FROM jobs WHERE id = ?");
+    if (!stmt.ok()) return stmt.status();
+    auto row = stmt->Bind(1, id).Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return absl::NotFoundError(absl::StrCat(JobName(id), " does not exist"));
+    if (!ParseJobData(id, stmt->ColumnBlob(0), &record.job)) {
+      return absl::DataLossError(absl::StrCat(JobName(id), ": the stored job does not parse"));
+    }
+    record.domain_id = stmt->ColumnText(1);
+    record.request_id = stmt->ColumnText(2);
+    record.request_fingerprint = stmt->ColumnBlob(3);
+    record.damaged_data = stmt->ColumnBlob(4);
+    return absl::OkStatus();
+  });
+  if (!s.ok()) return s;
+  return record;
+}
+
+absl::Status SqliteStore::CopyInJob(const JobRecord& record,
+                                    const std::vector<EventBatch>& events) {
+  auto id = CheckCopiedJob(record.job, events);
+  if (!id.ok()) return id.status();
+  return Write([&](Connection& db) -> absl::Status {
+    if (auto d = DomainExists(db, record.domain_id); !d.ok()) return d;
+    auto taken = db.Prepare("SELECT 1 FROM jobs WHERE id = ?");
+    if (!taken.ok()) return taken.status();
+    auto row = taken->Bind(1, *id).Step();
+    if (!row.ok()) return row.status();
+    if (*row) return absl::AlreadyExistsError(absl::StrCat(record.job.name(), " already exists"));
+    // AUTOINCREMENT's counter: the highest id this database ever gave.
+    auto counter =
+        db.Prepare("SELECT COALESCE(MAX(seq), 0) FROM sqlite_sequence WHERE name = 'jobs'");
+    if (!counter.ok()) return counter.status();
+    if (auto r = counter->Step(); !r.ok()) return r.status();
+    if (*id <= counter->ColumnInt(0)) {
+      return absl::FailedPreconditionError(
+          absl::StrCat(record.job.name(),
+                       " was a job of this database that was deleted; ids "
+                       "are never given twice"));
+    }
+    if (!record.request_id.empty()) {
+      auto earlier = JobOfRequest(db, record.request_id);
+      if (earlier.ok()) {
+        return absl::AlreadyExistsError(absl::StrCat("the request_id of ", record.job.name(),
+                                                     " is taken by ", earlier->first.name()));
+      }
+      if (!absl::IsNotFound(earlier.status())) return earlier.status();
+    }
+    auto insert = db.Prepare(
+        "INSERT INTO jobs(id, state, domain_id, request_id, request_fingerprint, data,"
+        " damaged_data) VALUES(?, ?, ?, ?, ?, ?, ?)");
+    if (!insert.ok()) return insert.status();
+    insert->Bind(1, *id)
+        .Bind(2, static_cast<int64_t>(record.job.state()))
+        .Bind(3, record.domain_id)
+        .BindBlob(6, record.job.SerializeAsString());
+    if (record.request_id.empty()) {
+      insert->BindNull(4).BindNull(5);
+    } else {
+      insert->Bind(4, record.request_id).BindBlob(5, record.request_fingerprint);
+    }
+    if (record.damaged_data.empty()) {
+      insert->BindNull(7);
+    } else {
+      insert->BindBlob(7, record.damaged_data);
+    }
+    if (auto r = insert->Run(); !r.ok()) return r;
+    for (const EventBatch& batch : events) {
+      if (auto e = InsertEvents(db, *id, batch); !e.ok()) return e;
+    }
+    return absl::OkStatus();
+  });
+}
+
+absl::Status SqliteStore::CopyInPolicy(const pb::Policy& policy, const std::string& q_binary) {
+  if (auto c = CheckCopiedPolicy(policy, q_binary); !c.ok()) return c;
+  return Write([&](Connection& db) -> absl::Status {
+    if (auto d = DomainExists(db, policy.domain().substr(std::string("domains/").size()));
+        !d.ok()) {
+      return d;
+    }
+    return InsertPolicyRow(db, policy, q_binary);
+  });
+}
+
 }  // namespace policy_reuse::server

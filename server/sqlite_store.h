@@ -75,6 +75,9 @@ class SqliteStore final : public Store {
   absl::StatusOr<std::vector<EventBatch>> ReadEventBatches(int64_t job_id, int64_t after_sequence,
                                                            int max_rows) override;
   absl::StatusOr<int64_t> LastSequence(int64_t job_id) override;
+  absl::StatusOr<JobRecord> GetJobRecord(int64_t id) override;
+  absl::Status CopyInJob(const JobRecord& record, const std::vector<EventBatch>& events) override;
+  absl::Status CopyInPolicy(const pb::Policy& policy, const std::string& q_binary) override;
 
  private:
   SqliteStore(std::string path, StoreOptions options, int lock_fd,

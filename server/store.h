@@ -266,6 +266,39 @@ class Store {
                                                        int limit);
   virtual absl::StatusOr<int64_t> LastSequence(int64_t job_id) = 0;
 
+  // --- Moving a library to another store (store_copy.h) ---
+  // Rows as stored, and writes that keep a row's id, metadata, checksum and
+  // event rows exactly, which the API's operations do not (they name,
+  // number and checksum things themselves). For `prserver copy`, which runs
+  // with no prserver on either database (each Open holds its database), so
+  // no job moves meanwhile. The same error codes as above.
+
+  // A job's row as stored.
+  struct JobRecord {
+    pb::Job job;             // As stored; a row found damaged before holds its stand-in.
+    std::string domain_id;   // The row's domain (a damaged row's stand-in names none).
+    std::string request_id;  // Empty: submitted without one.
+    std::string request_fingerprint;
+    std::string damaged_data;  // The original bytes of a row found damaged; usually empty.
+  };
+  // NOT_FOUND; DATA_LOSS naming the job when its row does not parse (where
+  // GetJob answers a FAILED stand-in).
+  virtual absl::StatusOr<JobRecord> GetJobRecord(int64_t id) = 0;
+  // Inserts an ended job (SUCCEEDED, FAILED or CANCELLED) under the id of
+  // its name, with `events` as its event rows, one row per batch, in one
+  // transaction; later submissions get larger ids. INVALID_ARGUMENT for a job
+  // not ended or batches that are not consecutive; NOT_FOUND when its domain
+  // does not exist; ALREADY_EXISTS when the id or the request_id is taken;
+  // FAILED_PRECONDITION when this store gave the id to a job that is gone
+  // (ids are never reused).
+  virtual absl::Status CopyInJob(const JobRecord& record,
+                                 const std::vector<EventBatch>& events) = 0;
+  // Inserts a policy with its metadata as given, also under a job's id
+  // ("job-{n}"). DATA_LOSS when policy.checksum() is not the checksum of
+  // `q_binary`; NOT_FOUND when its domain does not exist; ALREADY_EXISTS
+  // when the id is taken or reserved by a job.
+  virtual absl::Status CopyInPolicy(const pb::Policy& policy, const std::string& q_binary) = 0;
+
  protected:
   Store() = default;
 };

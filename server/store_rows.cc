@@ -5,6 +5,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "common/office.h"
+#include "common/policy_codec.h"
 #include "nlohmann/json.hpp"
 #include "server/events.h"
 #include "server/names.h"
@@ -103,6 +104,33 @@ std::vector<pb::JobEvent> StartRun(pb::Job& job) {
     events.push_back(std::move(running));
   }
   return events;
+}
+
+absl::StatusOr<int64_t> CheckCopiedJob(const pb::Job& job, const std::vector<EventBatch>& events) {
+  auto id = JobIdFromName(job.name());
+  if (!id.ok()) return absl::InvalidArgumentError(id.status().message());
+  if (!IsTerminal(job.state())) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        job.name(), " is ", pb::JobState_Name(job.state()), "; only ended jobs are copied"));
+  }
+  int64_t next = 0;
+  for (const EventBatch& batch : events) {
+    if (batch.empty() || (next != 0 && batch.first_sequence() != next)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          job.name(), ": the event rows are not consecutive (a row of ", batch.first_sequence(),
+          "..", batch.last_sequence(), " after ", next - 1, ")"));
+    }
+    next = batch.last_sequence() + 1;
+  }
+  return *id;
+}
+
+absl::Status CheckCopiedPolicy(const pb::Policy& policy, const std::string& q_binary) {
+  if (const uint32_t actual = QTableChecksum(q_binary); policy.checksum() != actual) {
+    return absl::DataLossError(absl::StrCat("the Q table of ", policy.name(), " has checksum ",
+                                            actual, " but its metadata says ", policy.checksum()));
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace policy_reuse::server::store_rows

@@ -75,6 +75,13 @@ absl::Status CheckFingerprint(const pb::Job& job, const std::string& stored,
 // and the RUNNING event, which it returns.
 std::vector<pb::JobEvent> StartRun(pb::Job& job);
 
+// CopyInJob's checks before it writes (store.h): the job has ended and its
+// batches are consecutive and non-empty. The job's id, or INVALID_ARGUMENT.
+absl::StatusOr<int64_t> CheckCopiedJob(const pb::Job& job, const std::vector<EventBatch>& events);
+
+// CopyInPolicy's: DATA_LOSS unless the metadata's checksum is the bytes'.
+absl::Status CheckCopiedPolicy(const pb::Policy& policy, const std::string& q_binary);
+
 }  // namespace policy_reuse::server::store_rows
 
 #endif  // POLICY_REUSE_SERVER_STORE_ROWS_H_

@@ -51,6 +51,7 @@ class StoreContractTest : public ::testing::TestWithParam<Backend> {
   void SetUp() override {
     if (GetParam() == Backend::kPostgres) {
       PR_REQUIRE_POSTGRES(cluster);
+      cluster_ = cluster;
       pg_ = PgDatabase::Create(cluster);
       db_ = pg_->uri();
     } else {
@@ -62,6 +63,8 @@ class StoreContractTest : public ::testing::TestWithParam<Backend> {
   }
   void TearDown() override {
     store_.reset();
+    other_.reset();
+    other_pg_.reset();
     pg_.reset();
     if (!dir_.empty()) std::filesystem::remove_all(dir_);
   }
@@ -142,10 +145,25 @@ class StoreContractTest : public ::testing::TestWithParam<Backend> {
     return done;
   }
 
+  // A second, empty store of the same backend, as other_.
+  void OpenOther() {
+    std::string db = dir_ + "/other.db";
+    if (postgres()) {
+      other_pg_ = PgDatabase::Create(cluster_);
+      db = other_pg_->uri();
+    }
+    auto other = Store::Open(db);
+    ASSERT_TRUE(other.ok()) << other.status();
+    other_ = *std::move(other);
+  }
+
   std::string dir_;
+  std::string cluster_;
   std::unique_ptr<PgDatabase> pg_;
   std::string db_;
   std::unique_ptr<Store> store_;
+  std::unique_ptr<PgDatabase> other_pg_;
+  std::unique_ptr<Store> other_;
 };
 
 INSTANTIATE_TEST_SUITE_P(Backends, StoreContractTest,
@@ -652,6 +670,126 @@ TEST_P(StoreContractTest, ConcurrentClaimersGetEveryJobExactlyOnce) {
   EXPECT_EQ(all.size(), static_cast<size_t>(kJobs));
   for (int64_t id = 1; id <= kJobs; ++id) EXPECT_EQ(all.count(id), 1u) << id;
   EXPECT_THAT(*store_->JobIdsInState(pb::JOB_STATE_QUEUED), ::testing::IsEmpty());
+}
+
+// --- Moving a library (store_copy.h) ---
+
+TEST_P(StoreContractTest, ACopiedJobKeepsItsIdItsRowAndItsEventRows) {
+  Store::NewJob in = NewJob(false);
+  in.request_id = "req-copy";
+  in.request_fingerprint = "spec";
+  const int64_t id = Insert(in);
+  auto run = store_->ClaimJob(id, "a");
+  ASSERT_TRUE(run.ok()) << run.status();
+  std::vector<pb::JobEvent> progress;
+  for (int64_t seq = 3; seq <= 40; ++seq) progress.push_back(Event(seq));
+  pb::Job moving = run->job;
+  moving.set_last_sequence(40);
+  ASSERT_TRUE(store_->RecordProgress(moving, run->lease, progress).ok());
+  pb::JobEvent end = StateEvent(pb::JOB_STATE_SUCCEEDED, "");
+  end.set_sequence(41);
+  pb::Job done = Ended(*run, pb::JOB_STATE_SUCCEEDED);
+  done.set_last_sequence(41);
+  const std::string table = Table(0.75);
+  const pb::Policy learned = PolicyOf(DefaultPolicyId(id), 12, 15, {{"team", "nav"}});
+  ASSERT_TRUE(store_->FinishJob(done, run->lease, {end}, &learned, &table).ok());
+
+  auto record = store_->GetJobRecord(id);
+  ASSERT_TRUE(record.ok()) << record.status();
+  EXPECT_EQ(record->job.SerializeAsString(), store_->GetJob(id)->SerializeAsString());
+  EXPECT_EQ(record->domain_id, "office");
+  EXPECT_EQ(record->request_id, "req-copy");
+  EXPECT_EQ(record->request_fingerprint, "spec");
+  EXPECT_TRUE(record->damaged_data.empty());
+  auto rows = store_->ReadEventBatches(id, 0, 100);
+  ASSERT_TRUE(rows.ok()) << rows.status();
+  ASSERT_EQ(rows->size(), 4u);  // Submitted, running, progress, end.
+  auto policy = store_->GetPolicy(DefaultPolicyId(id));
+  ASSERT_TRUE(policy.ok()) << policy.status();
+
+  ASSERT_NO_FATAL_FAILURE(OpenOther());
+  // A job's policy id ("job-{n}") is allowed here, with its metadata as is.
+  ASSERT_TRUE(other_->CopyInPolicy(*policy, table).ok());
+  auto copied_policy = other_->GetPolicy(DefaultPolicyId(id));
+  ASSERT_TRUE(copied_policy.ok()) << copied_policy.status();
+  EXPECT_EQ(copied_policy->checksum(), QTableChecksum(table));
+  EXPECT_EQ(copied_policy->labels().at("team"), "nav");
+  EXPECT_EQ(copied_policy->task().SerializeAsString(), policy->task().SerializeAsString());
+  EXPECT_EQ(*other_->GetPolicyTable(DefaultPolicyId(id)), table);
+  EXPECT_TRUE(absl::IsAlreadyExists(other_->CopyInPolicy(*policy, table)));
+  pb::Policy lying = *policy;
+  lying.set_name("policies/lying");
+  lying.set_checksum(policy->checksum() + 1);
+  const absl::Status bad_checksum = other_->CopyInPolicy(lying, table);
+  EXPECT_TRUE(absl::IsDataLoss(bad_checksum)) << bad_checksum;
+  EXPECT_TRUE(absl::IsNotFound(other_->GetPolicy("lying").status()));
+  pb::Policy elsewhere = *policy;
+  elsewhere.set_name("policies/elsewhere");
+  elsewhere.set_domain("domains/nowhere");
+  EXPECT_TRUE(absl::IsNotFound(other_->CopyInPolicy(elsewhere, table)));
+
+  ASSERT_TRUE(other_->CopyInJob(*record, *rows).ok());
+  auto back = other_->GetJobRecord(id);
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(back->job.SerializeAsString(), record->job.SerializeAsString());
+  EXPECT_EQ(back->request_id, record->request_id);
+  EXPECT_EQ(back->request_fingerprint, record->request_fingerprint);
+  auto back_rows = other_->ReadEventBatches(id, 0, 100);
+  ASSERT_TRUE(back_rows.ok()) << back_rows.status();
+  ASSERT_EQ(back_rows->size(), rows->size());
+  for (size_t i = 0; i < rows->size(); ++i) {
+    EXPECT_EQ((*back_rows)[i].first_sequence(), (*rows)[i].first_sequence());
+    EXPECT_EQ((*back_rows)[i].Encode(), (*rows)[i].Encode()) << i;
+  }
+  EXPECT_EQ(*other_->LastSequence(id), 41);
+  // The request_id came along: a retry of the submission finds the job.
+  auto retried = other_->FindJobByRequestId("req-copy", "spec");
+  ASSERT_TRUE(retried.ok()) << retried.status();
+  EXPECT_EQ(retried->name(), JobName(id));
+  // Ids go on after the copied one.
+  std::swap(store_, other_);
+  EXPECT_EQ(Insert(), id + 1);
+  std::swap(store_, other_);
+
+  EXPECT_TRUE(absl::IsAlreadyExists(other_->CopyInJob(*record, *rows)));
+  Store::JobRecord taken = *record;
+  taken.job.set_name(JobName(id + 5));
+  EXPECT_TRUE(absl::IsAlreadyExists(other_->CopyInJob(taken, *rows)));  // The request_id.
+  taken.request_id.clear();
+  Store::JobRecord nowhere = taken;
+  nowhere.domain_id = "nowhere";
+  EXPECT_TRUE(absl::IsNotFound(other_->CopyInJob(nowhere, *rows)));
+  std::vector<EventBatch> gap = *rows;
+  gap.erase(gap.begin() + 1);
+  EXPECT_TRUE(absl::IsInvalidArgument(other_->CopyInJob(taken, gap)));
+  Store::JobRecord queued = taken;
+  queued.job.set_state(pb::JOB_STATE_QUEUED);
+  EXPECT_TRUE(absl::IsInvalidArgument(other_->CopyInJob(queued, *rows)));
+  // An id the store gave before, to a job since deleted, is not given again.
+  Store::JobRecord reused = taken;
+  reused.job.set_name(JobName(id + 1));
+  ASSERT_TRUE(other_->CancelQueuedJob(id + 1).ok());
+  ASSERT_TRUE(other_->DeleteJob(id + 1).ok());
+  EXPECT_TRUE(absl::IsFailedPrecondition(other_->CopyInJob(reused, *rows)));
+  EXPECT_TRUE(other_->CopyInJob(taken, *rows).ok());
+  EXPECT_TRUE(absl::IsNotFound(other_->GetJobRecord(id + 1).status()));
+}
+
+TEST_P(StoreContractTest, TheRecordOfADamagedJobRowIsDataLoss) {
+  const int64_t id = Insert();
+  Raw("UPDATE jobs SET data = x'ffff01' WHERE id = " + std::to_string(id),
+      "UPDATE jobs SET data = '\\xffff01'::bytea WHERE id = " + std::to_string(id));
+  const auto record = store_->GetJobRecord(id);
+  EXPECT_TRUE(absl::IsDataLoss(record.status())) << record.status();
+  EXPECT_THAT(std::string(record.status().message()), HasSubstr(JobName(id)));
+  EXPECT_EQ(store_->GetJob(id)->state(), pb::JOB_STATE_FAILED);  // The stand-in.
+  EXPECT_TRUE(absl::IsNotFound(store_->GetJobRecord(id + 1).status()));
+  // Once marked FAILED, the row is the stand-in and the bytes are kept.
+  ASSERT_TRUE(absl::IsDataLoss(store_->ClaimJob(id, "a").status()));
+  const auto marked = store_->GetJobRecord(id);
+  ASSERT_TRUE(marked.ok()) << marked.status();
+  EXPECT_EQ(marked->job.state(), pb::JOB_STATE_FAILED);
+  EXPECT_EQ(marked->damaged_data, std::string("\xff\xff\x01"));
 }
 
 // --- Opening ---
