@@ -5,6 +5,9 @@
 // turns NOT_SERVING, watch streams end with UNAVAILABLE (and where to
 // resume), running jobs stop at their next trial and are resumed by the
 // next start.
+//
+// `prserver copy --from=DB --to=DB` moves a library between databases
+// instead (server/copy_command.h).
 #include <sys/stat.h>
 
 #include <csignal>
@@ -25,6 +28,7 @@
 #include "grpcpp/health_check_service_interface.h"
 #include "server/auth.h"
 #include "server/call_tracker.h"
+#include "server/copy_command.h"
 #include "server/health_service.h"
 #include "server/http/http_server.h"
 #include "server/idle_streams.h"
@@ -133,7 +137,10 @@ int Fail(const std::string& message) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  absl::SetProgramUsageMessage("prserver: the Policy Reuse gRPC service. Flags: --helpfull.");
+  if (argc >= 2 && std::string(argv[1]) == "copy") return RunCopyCommand(argc - 1, argv + 1);
+  absl::SetProgramUsageMessage(
+      "prserver: the Policy Reuse gRPC service. Flags: --helpfull. Moving a library: prserver copy "
+      "--help.");
   absl::ParseCommandLine(argc, argv);
   // Debian builds Abseil without NDEBUG, which leaves Mutex deadlock
   // detection on: a global lock and graph walk on every acquisition.

@@ -33,3 +33,23 @@ target_compile_definitions(pr_postgres_service_tests PRIVATE
 add_dependencies(pr_postgres_service_tests prserver)
 gtest_discover_tests(pr_postgres_service_tests DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 180 FIXTURES_REQUIRED postgres LABELS service)
+
+# Moving a library between stores (server/store_copy.h): in process, every
+# direction between SQLite and PostgreSQL; and `prserver copy` between real
+# prserver processes' databases.
+add_executable(pr_store_copy_tests store_copy_test.cc)
+target_link_libraries(pr_store_copy_tests PRIVATE pr_server pr_pg_test_cluster pr_test_support
+  PkgConfig::SQLITE3 GTest::gtest_main GTest::gmock)
+gtest_discover_tests(pr_store_copy_tests DISCOVERY_TIMEOUT 30
+  PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED postgres LABELS store)
+
+add_executable(pr_copy_service_tests
+  copy_service_test.cc
+  ${PROJECT_SOURCE_DIR}/tests/service/server_process.cc
+  ${PROJECT_SOURCE_DIR}/tests/service/test_util.cc
+)
+target_link_libraries(pr_copy_service_tests PRIVATE pr_core pr_proto pr_test_support
+  pr_pg_test_cluster PkgConfig::SQLITE3 GTest::gtest_main GTest::gmock)
+add_dependencies(pr_copy_service_tests prserver)
+gtest_discover_tests(pr_copy_service_tests DISCOVERY_TIMEOUT 30
+  PROPERTIES TIMEOUT 180 FIXTURES_REQUIRED postgres LABELS service)
