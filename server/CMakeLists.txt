@@ -65,7 +65,7 @@ target_link_libraries(pr_server
   PUBLIC pr_internal_proto
 )
 
-add_executable(prserver main.cc copy_command.cc)
+add_executable(prserver main.cc copy_command.cc health_command.cc)
 # Not grpc++_reflection: prserver serves its own (server/reflection_service.h).
 target_link_libraries(prserver PRIVATE pr_server absl::flags absl::flags_parse
                                        absl::flags_usage)

@@ -7,7 +7,8 @@
 // next start.
 //
 // `prserver copy --from=DB --to=DB` moves a library between databases
-// instead (server/copy_command.h).
+// instead (server/copy_command.h); `prserver health` probes a running one
+// (server/health_command.h).
 #include <sys/stat.h>
 
 #include <csignal>
@@ -29,6 +30,7 @@
 #include "server/auth.h"
 #include "server/call_tracker.h"
 #include "server/copy_command.h"
+#include "server/health_command.h"
 #include "server/health_service.h"
 #include "server/http/http_server.h"
 #include "server/idle_streams.h"
@@ -138,6 +140,7 @@ int Fail(const std::string& message) {
 
 int main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "copy") return RunCopyCommand(argc - 1, argv + 1);
+  if (argc >= 2 && std::string(argv[1]) == "health") return RunHealthCommand(argc - 1, argv + 1);
   absl::SetProgramUsageMessage(
       "prserver: the Policy Reuse gRPC service. Flags: --helpfull. Moving a library: prserver copy "
       "--help.");

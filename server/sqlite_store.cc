@@ -1306,10 +1306,17 @@ absl::Status SqliteStore::CopyInJob(const JobRecord& record,
         .Bind(2, static_cast<int64_t>(record.job.state()))
         .Bind(3, record.domain_id)
         .BindBlob(6, record.job.SerializeAsString());
+    // Empty is NULL, as PostgreSQL's copy stores it (a job submitted
+    // there without a request_id still has a fingerprint).
     if (record.request_id.empty()) {
-      insert->BindNull(4).BindNull(5);
+      insert->BindNull(4);
     } else {
-      insert->Bind(4, record.request_id).BindBlob(5, record.request_fingerprint);
+      insert->Bind(4, record.request_id);
+    }
+    if (record.request_fingerprint.empty()) {
+      insert->BindNull(5);
+    } else {
+      insert->BindBlob(5, record.request_fingerprint);
     }
     if (record.damaged_data.empty()) {
       insert->BindNull(7);

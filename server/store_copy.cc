@@ -102,21 +102,27 @@ absl::StatusOr<JobData> ReadJob(Store& store, int64_t id) {
   }
 }
 
-bool SameJob(const JobData& a, const JobData& b) {
-  if (!Same(a.record.job, b.record.job) || a.record.domain_id != b.record.domain_id ||
-      a.record.request_id != b.record.request_id ||
-      a.record.request_fingerprint != b.record.request_fingerprint ||
-      a.record.damaged_data != b.record.damaged_data || a.events.size() != b.events.size()) {
-    return false;
+// What differs between two reads of a job, for messages; empty when
+// nothing does.
+std::string JobDifference(const JobData& a, const JobData& b) {
+  if (!Same(a.record.job, b.record.job)) return "its spec, state or result";
+  if (a.record.domain_id != b.record.domain_id) return "its domain";
+  if (a.record.request_id != b.record.request_id ||
+      a.record.request_fingerprint != b.record.request_fingerprint) {
+    return "its request_id";
+  }
+  if (a.record.damaged_data != b.record.damaged_data) return "its damaged bytes";
+  if (a.events.size() != b.events.size()) {
+    return absl::StrCat("its events (", b.events.size(), " rows against ", a.events.size(), ")");
   }
   for (size_t i = 0; i < a.events.size(); ++i) {
     if (a.events[i].first_sequence() != b.events[i].first_sequence() ||
         a.events[i].last_sequence() != b.events[i].last_sequence() ||
         a.events[i].Encode() != b.events[i].Encode()) {
-      return false;
+      return absl::StrCat("its events from ", a.events[i].first_sequence(), " on");
     }
   }
-  return true;
+  return "";
 }
 
 // The two passes over one pair of stores (see the header).
@@ -262,10 +268,10 @@ class Copier {
       }
       auto there = ReadJob(to_, id);
       if (there.ok()) {
-        if (SameJob(*source, *there)) {
+        if (const std::string how = JobDifference(*source, *there); how.empty()) {
           ++report_.jobs.identical;
         } else {
-          Differs(job.name(), "with another spec, state or events");
+          Differs(job.name(), absl::StrCat("with other ", how));
         }
       } else if (absl::IsNotFound(there.status())) {
         jobs_.push_back(id);
@@ -339,7 +345,9 @@ class Copier {
     if (auto s = to_.CopyInJob(source->record, source->events); !s.ok()) return s;
     auto back = ReadJob(to_, id);
     if (!back.ok()) return back.status();
-    if (!SameJob(*source, *back)) return absl::DataLossError("it reads back different");
+    if (const std::string how = JobDifference(*source, *back); !how.empty()) {
+      return absl::DataLossError(absl::StrCat("it reads back with other ", how));
+    }
     ++report_.jobs.copied;
     report_.event_rows += static_cast<int64_t>(source->events.size());
     return absl::OkStatus();

@@ -773,6 +773,12 @@ TEST_P(StoreContractTest, ACopiedJobKeepsItsIdItsRowAndItsEventRows) {
   EXPECT_TRUE(absl::IsFailedPrecondition(other_->CopyInJob(reused, *rows)));
   EXPECT_TRUE(other_->CopyInJob(taken, *rows).ok());
   EXPECT_TRUE(absl::IsNotFound(other_->GetJobRecord(id + 1).status()));
+  // A fingerprint without a request_id (PostgreSQL keeps one for every
+  // submission) comes back as it went in.
+  auto fingerprinted = other_->GetJobRecord(id + 5);
+  ASSERT_TRUE(fingerprinted.ok()) << fingerprinted.status();
+  EXPECT_EQ(fingerprinted->request_id, "");
+  EXPECT_EQ(fingerprinted->request_fingerprint, "spec");
 }
 
 TEST_P(StoreContractTest, TheRecordOfADamagedJobRowIsDataLoss) {
