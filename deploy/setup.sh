@@ -18,6 +18,8 @@ packages=(
   clang-14 libclang-rt-14-dev llvm-14
   # The HTTP dashboard (server/http/) and its browser test (tests/browser/).
   libcpp-httplib-dev chromium chromium-driver
+  # tests/deploy/: lints deploy/'s Compose file and Kubernetes manifests.
+  yamllint
 )
 
 missing=()
