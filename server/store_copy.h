@@ -6,7 +6,8 @@
 // metadata and Q table bytes exactly (checksums verified on read and after
 // the write), and every ended job (SUCCEEDED, FAILED or CANCELLED) under its
 // own id, with its request_id and its events as stored: the same rows, so
-// watching it on the destination replays the same stream. Ids are kept
+// watching it on the destination replays the same stream (a row of SQLite
+// schema 2, one event in the older form, is written in the batch form). Ids are kept
 // (jobs/{n}, policies/job-{n}); the destination's next job gets a larger id.
 //
 // Queued and running jobs do not move: a copy moves a library at rest. They
