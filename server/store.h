@@ -24,7 +24,6 @@
 //     release of the checkpoint, the reservation and the candidates.
 //   - CancelQueuedJob, InterruptRunningJobs (all jobs at once), and marking a
 //     damaged row FAILED with its terminal event.
-//   - CopyInJob: a copied job's row with all its event rows.
 // Events are append-only; ReadEvents may read in several steps and stays
 // consistent because stored events never change.
 //
