@@ -28,6 +28,17 @@ absl::Status EventSink::Finish(const pb::Policy* policy, const std::string* q_bi
   return s;
 }
 
+google::protobuf::Timestamp EventSink::Stamp(google::protobuf::Timestamp t) {
+  const int64_t micros = t.seconds() * 1'000'000 + t.nanos() / 1'000;
+  if (micros >= floor_micros_) {
+    floor_micros_ = micros;
+    return t;
+  }
+  t.set_seconds(floor_micros_ / 1'000'000);
+  t.set_nanos(static_cast<int32_t>(floor_micros_ % 1'000'000) * 1'000);
+  return t;
+}
+
 void EventSink::Publish() {
   if (pending_.empty()) return;
   stored_ = pending_.last_sequence();

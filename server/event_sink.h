@@ -2,6 +2,7 @@
 #ifndef POLICY_REUSE_SERVER_EVENT_SINK_H_
 #define POLICY_REUSE_SERVER_EVENT_SINK_H_
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -54,16 +55,20 @@ class EventSink {
         options_(options),
         pending_(stored + 1, options.batch_events) {}
 
-  // Numbers an event of the deterministic run. One whose number is already
-  // stored (a resumed job regenerating what it had written) is dropped.
+  // Numbers an event of the deterministic run and stamps it now. One whose
+  // number is already stored (a resumed job regenerating what it had
+  // written) is dropped.
   void Emit(pb::JobEvent event) {
     if (next_++ <= stored_) return;
-    *event.mutable_time() = Now();
+    *event.mutable_time() = Stamp(Now());
     pending_.Append(std::move(event));
   }
-  // The same for a trial.
-  void EmitTrial(const EventBatch::Trial& trial) {
+  // The same for a trial, stamped with its `time_micros` (read from the
+  // coarse clock, which may lag the events' own by a tick).
+  void EmitTrial(EventBatch::Trial trial) {
     if (next_++ <= stored_) return;
+    trial.time_micros = std::max(trial.time_micros, floor_micros_);
+    floor_micros_ = trial.time_micros;
     pending_.AppendTrial(trial);
   }
 
@@ -72,7 +77,7 @@ class EventSink {
   // it caught up with its stored events.
   // (Its number is its place: the batch numbers what it appends.)
   void EmitFinal(pb::JobEvent event) {
-    *event.mutable_time() = Now();
+    *event.mutable_time() = Stamp(Now());
     final_.push_back(std::move(event));
   }
   void DropFinal() { final_.clear(); }
@@ -99,6 +104,9 @@ class EventSink {
 
  private:
   void Publish();
+  // `t`, or the latest time stamped when that is later: event times never
+  // go backwards within a run, whichever clock they come from.
+  google::protobuf::Timestamp Stamp(google::protobuf::Timestamp t);
 
   Store& store_;
   StreamRegistry& streams_;
@@ -111,6 +119,7 @@ class EventSink {
   EventBatch pending_;  // Events stored_ + 1 ...
   std::vector<pb::JobEvent> final_;
   absl::Time next_flush_ = absl::Now() + options_.flush_interval;
+  int64_t floor_micros_ = absl::ToUnixMicros(absl::Now());  // No event is stamped earlier.
 };
 
 }  // namespace policy_reuse::server

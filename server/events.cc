@@ -1,5 +1,7 @@
 #include "server/events.h"
 
+#include <time.h>
+
 #include <string>
 
 #include "absl/strings/match.h"
@@ -16,6 +18,12 @@ google::protobuf::Timestamp Now() {
   t.set_seconds(nanos / 1'000'000'000);
   t.set_nanos(static_cast<int32_t>(nanos % 1'000'000'000));
   return t;
+}
+
+absl::Time CoarseNow() {
+  timespec now{};
+  clock_gettime(CLOCK_REALTIME_COARSE, &now);
+  return absl::TimeFromTimespec(now);
 }
 
 policyreuse::v1::JobEvent StateEvent(policyreuse::v1::JobState state, absl::string_view reason) {

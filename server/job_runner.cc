@@ -99,8 +99,8 @@ class JobObserver final : public PolicyReuseObserver {
   bool OnTrial(ReusePhase phase, int candidate, int trial, int phase_trial,
                const TrialOutcome& outcome) override {
     // One clock read a trial, shared by the event, the flush and the
-    // checkpoint decisions.
-    now_ = absl::Now();
+    // checkpoint decisions; the coarse clock, as it costs a fifth.
+    now_ = CoarseNow();
     EventBatch::Trial t;
     t.gain_sum_before = gain_sum_;
     gain_sum_ += outcome.gain;

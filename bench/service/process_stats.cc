@@ -82,25 +82,6 @@ CpuUse CpuBetween(const CpuSample& before, const CpuSample& after) {
   return u;
 }
 
-std::map<int, ThreadTimes> SampleThreads(pid_t pid) {
-  std::map<int, ThreadTimes> threads;
-  std::error_code ec;
-  const std::string dir = "/proc/" + std::to_string(pid) + "/task";
-  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
-    const int tid = std::atoi(entry.path().filename().c_str());
-    ThreadTimes t;
-    std::ifstream comm(entry.path() / "comm");
-    std::getline(comm, t.name);
-    std::ifstream sched(entry.path() / "schedstat");
-    double run_ns = 0, wait_ns = 0;
-    if (!(sched >> run_ns >> wait_ns)) continue;
-    t.on_cpu = run_ns * 1e-9;
-    t.waiting = wait_ns * 1e-9;
-    threads[tid] = t;
-  }
-  return threads;
-}
-
 std::optional<ThreadTimes> BusiestThread(const std::map<int, ThreadTimes>& before,
                                          const std::map<int, ThreadTimes>& after,
                                          const std::string& name) {

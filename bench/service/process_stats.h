@@ -15,6 +15,7 @@
 #include "grpcpp/grpcpp.h"
 #include "policyreuse/v1/policy_reuse.grpc.pb.h"
 #include "tests/support/prserver_process.h"
+#include "tests/support/thread_stats.h"
 
 namespace policy_reuse::bench {
 
@@ -48,15 +49,9 @@ struct CpuUse {
 };
 CpuUse CpuBetween(const CpuSample& before, const CpuSample& after);
 
-// Scheduler times of each thread of a process, by thread id, from
-// /proc/<pid>/task/<tid>/{comm,schedstat}: seconds on a CPU and seconds
-// runnable but waiting for one.
-struct ThreadTimes {
-  std::string name;
-  double on_cpu = 0;
-  double waiting = 0;
-};
-std::map<int, ThreadTimes> SampleThreads(pid_t pid);
+// Each thread's name, nice value and scheduler times.
+using ThreadTimes = testing::ThreadStat;
+inline std::map<int, ThreadTimes> SampleThreads(pid_t pid) { return testing::ReadThreadStats(pid); }
 
 // The thread named `name` that ran the most between two samples, and its
 // times over that span; nullopt when there is none.

@@ -53,7 +53,8 @@
 
 ABSL_FLAG(bool, quick, false,
           "Smoke run: caps the counts below at small values (a few seconds in all).");
-ABSL_FLAG(std::string, scenarios, "watch,submit,jobs", "Comma-separated: watch, submit, jobs.");
+ABSL_FLAG(std::string, scenarios, "watch,submit,jobs",
+          "Comma-separated: watch, lone, submit, jobs, idle.");
 ABSL_FLAG(int, trials, 100000, "watch: trials (K) of each watched job.");
 ABSL_FLAG(int, watchers, 50, "watch: concurrent watchers in the many-watcher runs.");
 ABSL_FLAG(bool, watch_replay, true, "watch: also replay a finished job from the store.");
@@ -73,6 +74,8 @@ ABSL_FLAG(std::string, server_flags, "",
 ABSL_FLAG(int, client_nice, 0,
           "watch: nice value of the watcher threads (e.g. 19: as if the clients ran on other "
           "machines, not on the server's cores).");
+ABSL_FLAG(int, lone_rounds, 5,
+          "lone: rounds, each the same job in the service (no watcher) and then in-process.");
 ABSL_FLAG(bool, watch_batches, false,
           "watch: watchers use WatchJobBatches (many events a message) instead of WatchJob.");
 
@@ -81,13 +84,13 @@ namespace {
 namespace pb = ::policyreuse::v1;
 using policy_reuse::bench::BenchServer;
 using policy_reuse::bench::BenchServerOptions;
-using policy_reuse::bench::OwnStub;
 using policy_reuse::bench::Count;
 using policy_reuse::bench::CpuBetween;
 using policy_reuse::bench::CpuSample;
 using policy_reuse::bench::CpuUse;
 using policy_reuse::bench::Fixed;
 using policy_reuse::bench::Mean;
+using policy_reuse::bench::OwnStub;
 using policy_reuse::bench::Percentile;
 using policy_reuse::bench::SampleCpu;
 using policy_reuse::bench::Table;
@@ -107,6 +110,7 @@ struct Config {
   std::vector<std::string> server_flags;
   bool watch_batches = false;
   int client_nice = 0;
+  int lone_rounds = 0;
 };
 
 // A server's flags: `own`, then --server_flags.
@@ -132,6 +136,7 @@ Config ConfigFromFlags() {
     c.server_flags.emplace_back(f);
   c.watch_batches = absl::GetFlag(FLAGS_watch_batches);
   c.client_nice = absl::GetFlag(FLAGS_client_nice);
+  c.lone_rounds = std::max(1, absl::GetFlag(FLAGS_lone_rounds));
   if (absl::GetFlag(FLAGS_quick)) {
     c.trials = std::min(c.trials, 5000);
     c.watchers = std::min(c.watchers, 5);
@@ -663,6 +668,88 @@ int ScenarioWatch(const Config& config) {
   return failures;
 }
 
+// --- lone ---
+
+// The in-process run of `spec` (from scratch) on a thread of its own at
+// `nice`, and the CPU time that thread used.
+CoreRun RunInProcessAtNice(const pb::JobSpec& spec, int nice, double* cpu_seconds) {
+  CoreRun run;
+  std::thread([&] {
+    (void)setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), nice);
+    timespec before{}, after{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &before);
+    run = RunInProcess(spec, nullptr);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &after);
+    *cpu_seconds = static_cast<double>(after.tv_sec - before.tv_sec) +
+                   static_cast<double>(after.tv_nsec - before.tv_nsec) * 1e-9;
+  }).join();
+  return run;
+}
+
+std::string MedianAndRange(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  return absl::StrCat(Fixed(Percentile(values, 0.5), 2), " (", Fixed(values.front(), 2), " - ",
+                      Fixed(values.back(), 2), ")");
+}
+
+// A lone job (from scratch, no watcher) against the in-process core,
+// alternated round by round so that both meet the same machine. The
+// in-process run's thread takes the nice value the server's job thread had
+// (--worker_nice), so both compete for the CPU alike with whatever else
+// runs.
+int ScenarioLone(const Config& config) {
+  std::printf("\n## lone: a job with no watcher against the in-process core (K = %d)\n\n",
+              config.trials);
+  BenchServer server(BenchServerOptions(
+      config.prserver, Flags(config, {absl::StrCat("--workers=", config.workers)})));
+  if (auto s = server.Start(); !s.ok()) {
+    std::printf("cannot start prserver: %s\n", std::string(s.message()).c_str());
+    return 1;
+  }
+  auto control = OwnStub(server);
+  pb::JobSpec scratch = OmegaSpec(11);
+  scratch.set_from_scratch(true);
+  scratch.set_skip_library(true);
+  scratch.mutable_total_trials()->set_value(config.trials);
+  Table table({"round", "service s", "job thread on CPU / waiting s", "job thread nice",
+               "in-process s", "in-process CPU s", "trials/s ratio", "CPU ratio", "status"});
+  std::vector<double> wall_ratios, cpu_ratios;
+  int failures = 0;
+  for (int round = 1; round <= config.lone_rounds; ++round) {
+    const WatchRun job = RunWatched(server, *control, config, "lone", &scratch, "", 0);
+    const Progress& p = job.progress;
+    if (!job.error.empty() || p.ended <= 0 || !job.job_thread.has_value()) {
+      ++failures;
+      table.AddRow({std::to_string(round), "-", "-", "-", "-", "-", "-", "-",
+                    job.error.empty() ? "no job thread seen" : job.error});
+      continue;
+    }
+    double core_cpu = 0;
+    const CoreRun core = RunInProcessAtNice(scratch, job.job_thread->nice, &core_cpu);
+    const double service_s = p.ended - p.submitted;
+    wall_ratios.push_back(core.seconds / service_s);
+    cpu_ratios.push_back(core_cpu / job.job_thread->on_cpu);
+    table.AddRow(
+        {std::to_string(round), Fixed(service_s, 2),
+         absl::StrCat(Fixed(job.job_thread->on_cpu, 2), " / ", Fixed(job.job_thread->waiting, 2)),
+         std::to_string(job.job_thread->nice), Fixed(core.seconds, 2), Fixed(core_cpu, 2),
+         Fixed(wall_ratios.back(), 2), Fixed(cpu_ratios.back(), 2), "ok"});
+  }
+  std::printf("%s", table.ToString().c_str());
+  if (!wall_ratios.empty()) {
+    std::printf("\nservice / in-process, median (range) of %zu rounds: trials/s %s, CPU %s\n",
+                wall_ratios.size(), MedianAndRange(wall_ratios).c_str(),
+                MedianAndRange(cpu_ratios).c_str());
+  }
+  std::printf(
+      "\nservice s: from just before SubmitTask to the first GetJob poll (every 10 ms) that saw "
+      "the job ended, as in the watch scenario. trials/s ratio: in-process s / service s. CPU "
+      "ratio: the in-process thread's CPU time / the job thread's (schedstat). Server peak RSS: "
+      "%.0f MB.\n",
+      policy_reuse::bench::PeakRssMb(server.pid()));
+  return failures;
+}
+
 // --- submit ---
 
 struct SubmitPhase {
@@ -1088,6 +1175,8 @@ int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     if (name == "watch") {
       failures += ScenarioWatch(config);
+    } else if (name == "lone") {
+      failures += ScenarioLone(config);
     } else if (name == "submit") {
       failures += ScenarioSubmit(config);
     } else if (name == "jobs") {
@@ -1095,7 +1184,7 @@ int main(int argc, char** argv) {
     } else if (name == "idle") {
       failures += ScenarioIdle(config);
     } else {
-      std::printf("unknown scenario '%s' (watch, submit, jobs, idle)\n", name.c_str());
+      std::printf("unknown scenario '%s' (watch, lone, submit, jobs, idle)\n", name.c_str());
       return 2;
     }
     std::printf("\n(%s took %.1f s; load average now %.2f)\n", name.c_str(),

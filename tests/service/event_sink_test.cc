@@ -104,6 +104,37 @@ TEST_F(EventSinkTest, NumbersEventsAndPublishesThemOnlyOnceStored) {
   EXPECT_EQ(PublishedUpTo(7), 7);
 }
 
+// Trials are stamped from the coarse clock, which lags the precise one by
+// up to a tick; a trial after an event stamped later never goes back.
+TEST_F(EventSinkTest, EventTimesNeverGoBackwards) {
+  pb::Job job = claimed_.job;
+  auto sink = Sink(job, claimed_.lease, 3, claimed_.last_sequence);
+  const int64_t now = absl::ToUnixMicros(absl::Now());
+  pb::JobEvent scored;
+  scored.mutable_candidate_scored()->set_policy("policies/1");
+  sink->Emit(scored);
+  EventBatch::Trial early = TrialWithGain(1, 1.0);
+  early.time_micros = now - 8'000;  // Two ticks behind the event above.
+  sink->EmitTrial(early);
+  EventBatch::Trial later = TrialWithGain(2, 1.0);
+  later.time_micros = now + 60'000'000;
+  sink->EmitTrial(later);
+  EventBatch::Trial early_again = TrialWithGain(3, 1.0);
+  early_again.time_micros = now;
+  sink->EmitTrial(early_again);
+  bool cancel = false;
+  ASSERT_TRUE(sink->Flush(&cancel).ok());
+  const std::vector<pb::JobEvent> events = Stored();
+  ASSERT_EQ(events.size(), 6u);
+  const auto micros = [](const pb::JobEvent& e) {
+    return e.time().seconds() * 1'000'000 + e.time().nanos() / 1'000;
+  };
+  EXPECT_GE(micros(events[2]), now);
+  EXPECT_EQ(micros(events[3]), micros(events[2]));  // Raised to the event before.
+  EXPECT_EQ(micros(events[4]), now + 60'000'000);
+  EXPECT_EQ(micros(events[5]), now + 60'000'000);
+}
+
 TEST_F(EventSinkTest, AResumedRunDropsTheEventsItsFirstRunStored) {
   pb::Job job = claimed_.job;
   auto first = Sink(job, claimed_.lease, 3, claimed_.last_sequence);

@@ -2,56 +2,22 @@
 // outside: the thread running a job has the --worker_nice value.
 #include <algorithm>
 #include <chrono>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <thread>
 
 #include "gtest/gtest.h"
 #include "tests/service/test_util.h"
+#include "tests/support/thread_stats.h"
 
 namespace policy_reuse::testing {
 namespace {
-
-struct ThreadStat {
-  double cpu_ticks = 0;
-  int nice = 0;
-};
-
-// utime + stime and nice of one thread, from /proc/<pid>/task/<tid>/stat.
-ThreadStat ReadThreadStat(const std::filesystem::path& stat_file) {
-  std::ifstream in(stat_file);
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  ThreadStat out;
-  const size_t close = text.rfind(')');
-  if (close == std::string::npos) return out;
-  std::istringstream fields(text.substr(close + 2));
-  std::string field;
-  // Field 3 (state) is the first after ')'; utime 14, stime 15, nice 19.
-  for (int i = 3; i <= 19 && fields >> field; ++i) {
-    if (i == 14 || i == 15) out.cpu_ticks += std::stod(field);
-    if (i == 19) out.nice = std::stoi(field);
-  }
-  return out;
-}
-
-// The nice value the server started with: its main thread's.
-int NiceOfMainThread(pid_t pid) {
-  return ReadThreadStat("/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/stat")
-      .nice;
-}
 
 // The server's busiest thread but the main one (which opened the store):
 // the one running the job.
 ThreadStat BusiestWorker(pid_t pid) {
   ThreadStat busiest;
-  const std::string main_task = std::to_string(pid);
-  for (const auto& task :
-       std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/task")) {
-    if (task.path().filename() == main_task) continue;
-    const ThreadStat s = ReadThreadStat(task.path() / "stat");
-    if (s.cpu_ticks > busiest.cpu_ticks) busiest = s;
+  for (const auto& [tid, t] : ReadThreadStats(pid)) {
+    if (tid != pid && t.on_cpu > busiest.on_cpu) busiest = t;
   }
   return busiest;
 }
@@ -73,12 +39,13 @@ Nices NicesWith(const std::vector<std::string>& flags) {
   // Until the job's thread has run for 50 ms of CPU (a niced worker on a
   // busy machine may take a while), at most 20 s.
   ThreadStat worker;
-  for (int i = 0; i < 200 && worker.cpu_ticks < 5; ++i) {
+  for (int i = 0; i < 200 && worker.on_cpu < 0.05; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     worker = BusiestWorker(server.pid());
   }
-  EXPECT_GE(worker.cpu_ticks, 5) << "the job's thread hardly ran";
-  return {NiceOfMainThread(server.pid()), worker.nice};
+  EXPECT_GE(worker.on_cpu, 0.05) << "the job's thread hardly ran";
+  // The nice value the server started with: its main thread's.
+  return {ReadThreadStat(server.pid(), server.pid()).value_or(ThreadStat{}).nice, worker.nice};
 }
 
 // A worker raises its nice value to --worker_nice, never lowers it: under a

@@ -1,8 +1,9 @@
 # What the service tests and the end-to-end benchmark share: temporary
-# directories and real prserver processes. No GoogleTest here, so that the
-# benchmark links it too.
+# directories, real prserver processes and their threads' figures. No
+# GoogleTest here, so that the benchmark links it too.
 add_library(pr_test_support
   prserver_process.cc
+  thread_stats.cc
   temp_dir.cc
 )
 target_include_directories(pr_test_support PUBLIC ${PROJECT_SOURCE_DIR})
