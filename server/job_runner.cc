@@ -384,6 +384,7 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
   bool ended = false;
   const auto end = [&](pb::JobState state, absl::Status why, const pb::Policy* policy,
                        const std::string* q_binary) {
+    control.ending.store(true);
     for (int retries = 0;;) {
       job.set_state(state);
       *job.mutable_end_time() = Now();

@@ -43,6 +43,11 @@ namespace policy_reuse::server {
 struct JobControl {
   std::atomic<bool> cancel{false};          // CancelJob: end as CANCELLED.
   const std::atomic<bool>* stop = nullptr;  // Server shutdown: leave RUNNING, resume later.
+  // Set by the runner before it stores the job's end: from then on the job
+  // no longer takes a place in the queue, so a client that has seen it end
+  // can submit at once into a full queue (the worker still holds the job
+  // until the store's write returns).
+  std::atomic<bool> ending{false};
 };
 
 struct RunnerOptions {

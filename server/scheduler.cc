@@ -56,7 +56,9 @@ absl::StatusOr<pb::Job> Scheduler::Submit(const pb::JobSpec& spec, const std::st
     // parallel rather than one at a time under the lock.
     absl::MutexLock lock(&mu_);
     if (stop_.load()) return absl::UnavailableError("the server is shutting down");
-    const int active = static_cast<int>(queue_.size() + running_.size()) + reserved_;
+    int running = 0;
+    for (const auto& [id, control] : running_) running += control->ending.load() ? 0 : 1;
+    const int active = static_cast<int>(queue_.size()) + running + reserved_;
     if (active >= options_.queue_limit) {
       return absl::ResourceExhaustedError(absl::StrCat("the job queue is full: ", active,
                                                        " jobs are queued or running (limit ",
