@@ -18,7 +18,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "policyreuse/v1/policy_reuse.pb.h"
-#include "server/library.h"
+#include "server/paging.h"
 #include "server/scheduler.h"
 #include "server/store.h"
 #include "server/validation.h"

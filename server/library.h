@@ -21,14 +21,12 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "policyreuse/v1/policy_reuse.pb.h"
+#include "server/paging.h"
 #include "server/policy_upload.h"
 #include "server/store.h"
 #include "server/validation.h"
 
 namespace policy_reuse::server {
-
-// Default of --max_message_bytes, the largest message in or out.
-inline constexpr int kDefaultMaxMessageBytes = 16 << 20;
 
 // GetPolicy's FULL view carries at most this many Q values (a 256x256 map);
 // larger tables are for ExportPolicy, which streams.

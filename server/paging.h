@@ -24,6 +24,10 @@
 
 namespace policy_reuse::server {
 
+// Default of --max_message_bytes, the largest message in or out; list pages,
+// the FULL view of a policy and ExportPolicy's chunks stay below it.
+inline constexpr int kDefaultMaxMessageBytes = 16 << 20;
+
 // The largest list page the server sends by default: what grpcurl and most
 // gRPC clients accept (4 MiB), less room for the message's framing.
 inline constexpr size_t kDefaultPageBudgetBytes = (size_t{4} << 20) - (size_t{64} << 10);
