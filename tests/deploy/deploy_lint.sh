@@ -47,41 +47,9 @@ else
 fi
 
 # The runtime packages: they exist, and they (with the base image's)
-# provide every library the binaries need. One apt-cache and one dpkg call,
-# with literal paths (a glob makes dpkg -S scan every file list per pattern).
-mapfile -t runtime < <(grep -v '^#' "$root/deploy/docker/runtime-packages.txt" | grep .)
-known=$(apt-cache show "${runtime[@]}" 2>/dev/null | sed -n 's/^Package: //p' | sort -u)
-for p in "${runtime[@]}"; do
-  grep -qx "$p" <<<"$known" || fail "runtime package $p is not in apt-cache show"
-done
-base=(libc6 libstdc++6 libgcc-s1)
-patterns=()
-needs=()
-for binary in "$prserver" "$build/client/prclient"; do
-  [[ -x $binary ]] || { fail "$binary is not built"; continue; }
-  loaded=$(ldd "$binary")
-  for so in $(readelf -d "$binary" | awk '/NEEDED/ { gsub(/[][]/, "", $5); print $5 }'); do
-    # The multiarch directory the loader finds it in (x86_64-linux-gnu):
-    # dpkg -S then names the package of this architecture.
-    path=$(awk -v so="$so" '$1 == so { print $3 }' <<<"$loaded")
-    [[ -n $path ]] || { fail "$(basename "$binary") needs $so, which is not found"; continue; }
-    # dpkg knows each file under one of the two names merged /usr gives it.
-    multiarch=$(basename "$(dirname "$path")")
-    patterns+=("/usr/lib/$multiarch/$so" "/lib/$multiarch/$so")
-    needs+=("$(basename "$binary") $so")
-  done
-done
-owners=$(dpkg -S "${patterns[@]}" 2>/dev/null || true)
-for need in "${needs[@]}"; do
-  so=${need#* }
-  package=$(awk -v so="/$so" 'substr($2, length($2) - length(so) + 1) == so { print $1 }' \
-    <<<"$owners" | head -1 | sed 's/:.*//')
-  if [[ -z $package ]]; then
-    fail "no Debian package provides $so, which ${need% *} needs"
-  elif [[ ! " ${runtime[*]} ${base[*]} " =~ " $package " ]]; then
-    fail "${need% *} needs $so from $package, which runtime-packages.txt lacks"
-  fi
-done
+# provide every library the binaries need.
+python3 "$root/tests/deploy/check_runtime_packages.py" "$root/deploy/docker/runtime-packages.txt" \
+  "$prserver" "$build/client/prclient" || fail "check_runtime_packages.py found problems"
 
 # The HEALTHCHECK's command, against a real prserver on a free port.
 health=$(sed -n 's/.*CMD \["prserver", "health", "--address=\([^"]*\)"\].*/\1/p' \
