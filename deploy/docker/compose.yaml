@@ -16,7 +16,8 @@
 # --token "$(cat secrets/prserver_token)"). Until replicas share the queue
 # (leases, see deploy/README.md), one replica holds the database and the
 # others wait as standbys: each exits saying the database is in use and is
-# restarted, taking over within seconds when the holder stops or dies.
+# restarted (Docker's back-off: up to a minute), taking over when the holder
+# stops or dies.
 name: policy-reuse
 
 services:
