@@ -10,10 +10,11 @@
 # A missing linter (yamllint, systemd-analyze) skips its part, saying so,
 # except with CI=true, where it fails.
 #
-# usage: deploy_lint.sh REPO_ROOT BUILD_DIR
+# usage: deploy_lint.sh REPO_ROOT BUILD_DIR [SANITIZER]
 set -euo pipefail
 root=$1
 build=$2
+sanitizer=${3:-}
 prserver=$build/server/prserver
 tmp=$(mktemp -d)
 server_pid=
@@ -48,8 +49,12 @@ fi
 
 # The runtime packages: they exist, and they (with the base image's)
 # provide every library the binaries need.
-python3 "$root/tests/deploy/check_runtime_packages.py" "$root/deploy/docker/runtime-packages.txt" \
-  "$prserver" "$build/client/prclient" || fail "check_runtime_packages.py found problems"
+if [[ -n $sanitizer ]]; then
+  echo "deploy_lint: a $sanitizer build links other libraries than the image's; skipping the runtime packages"
+else
+  python3 "$root/tests/deploy/check_runtime_packages.py" "$root/deploy/docker/runtime-packages.txt" \
+    "$prserver" "$build/client/prclient" || fail "check_runtime_packages.py found problems"
+fi
 
 # The HEALTHCHECK's command, against a real prserver on a free port.
 health=$(sed -n 's/.*CMD \["prserver", "health", "--address=\([^"]*\)"\].*/\1/p' \
