@@ -46,6 +46,7 @@ add_library(pr_server
   reflection_service.cc
   postgres_store.cc
   scheduler.cc
+  scheduler_replicas.cc
   service.cc
   sqlite.cc
   sqlite_store.cc

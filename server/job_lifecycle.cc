@@ -54,6 +54,16 @@ const TransitionRule kRules[] = {
      {pb::JOB_STATE_QUEUED, pb::JOB_STATE_RUNNING},
      {pb::JOB_STATE_FAILED},
      JobActor::kRecovery},
+    {JobTransition::kRenewLease,
+     "renew the lease",
+     {pb::JOB_STATE_RUNNING},
+     {pb::JOB_STATE_RUNNING},
+     JobActor::kOwner},
+    {JobTransition::kReleaseLease,
+     "release the lease",
+     {pb::JOB_STATE_RUNNING},
+     {pb::JOB_STATE_RUNNING},
+     JobActor::kOwner},
 };
 
 bool Contains(std::initializer_list<pb::JobState> states, pb::JobState s) {
@@ -63,7 +73,7 @@ bool Contains(std::initializer_list<pb::JobState> states, pb::JobState s) {
 }  // namespace
 
 const TransitionRule& RuleOf(JobTransition transition) {
-  static_assert(std::size(kRules) == static_cast<size_t>(JobTransition::kDataLoss) + 1);
+  static_assert(std::size(kRules) == static_cast<size_t>(JobTransition::kReleaseLease) + 1);
   return kRules[static_cast<size_t>(transition)];
 }
 

@@ -20,9 +20,14 @@
 // - finish (the owner): RUNNING -> SUCCEEDED, FAILED or CANCELLED, with the
 //   last events (the terminal state change always last) and, on success, the
 //   learned policy, in one transaction.
-// - interrupt (start-up recovery, before any RPC is served): RUNNING ->
-//   QUEUED for jobs whose server stopped or died; they resume from their
-//   latest checkpoint.
+// - renew (the owner's heartbeat, shared stores): RUNNING -> RUNNING, the
+//   lease's expiry moves on; it also tells the owner of a cancel request.
+// - release (the owner, stopping without ending the job): RUNNING ->
+//   RUNNING, the lease expires now.
+// - interrupt (start-up recovery, before any RPC is served; on a shared
+//   store, a replica that finds a job's lease expired, just before it
+//   claims the job): RUNNING -> QUEUED for jobs whose server stopped or died;
+//   they resume from their latest checkpoint.
 // - cancel (CancelJob): QUEUED -> CANCELLED at once. For a RUNNING job it
 //   sets a cancel request instead, which the owner honours at its next
 //   trial; a job whose cancel was requested can no longer end in any other
@@ -34,6 +39,8 @@
 // - data loss (start-up recovery, listing): a row that does not parse ends
 //   FAILED with a DATA_LOSS reason, so one corrupt row never stops the
 //   server or a list.
+// - cancel interrupted also ends a job whose lease expired with its cancel
+//   requested, instead of its reclaim.
 //
 // Every transition is one conditional write (compare-and-set on the current
 // state and, for the owner's transitions, on the lease), so a stale runner —
@@ -63,12 +70,16 @@ enum class JobTransition {
   kRequestCancel,
   kCancelInterrupted,
   kDataLoss,
+  kRenewLease,
+  kReleaseLease,
 };
 
 enum class JobActor {
   kApi,       // An RPC handler: SubmitTask, CancelJob.
   kOwner,     // The worker holding the run's lease.
-  kRecovery,  // Start-up, before RPCs are served; or a reader meeting a bad row.
+  // Start-up, before RPCs are served; a reader meeting a bad row; a replica
+  // finding a job's lease expired.
+  kRecovery,
 };
 
 struct TransitionRule {

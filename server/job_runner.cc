@@ -125,6 +125,12 @@ class JobObserver final : public PolicyReuseObserver {
       p->set_average_gain(RunningAverage(gain_sum_, t.trial));
     }
     sink_.EmitTrial(t);
+    if (control_.lease_lost.load()) {
+      // Its writes would be refused anyway; stop before trying.
+      Check(absl::AbortedError(
+          absl::StrCat(job_.name(), ": its lease could not be renewed; nothing more is written")));
+      return false;
+    }
     if (sink_.FlushDue(now_) && !Check(sink_.Flush(&cancel_requested_))) return false;
     if (!error_.ok()) return false;
     if (cancelled()) return false;
@@ -564,10 +570,14 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
       }
     }
   }
-  // A job left RUNNING (shutdown, a stale run) keeps its watchers until the
-  // server ends their calls.
-  if (ended) streams.FinishLater(stream, job.last_sequence());
-  streams.Remove(*id, stream.get());
+  // A job left RUNNING (shutdown, a stale run) keeps its stream and its
+  // watchers: they follow the job wherever it goes on (on a shared store the
+  // scheduler's change feed advances the stream), or until the server ends
+  // their calls.
+  if (ended) {
+    streams.FinishLater(stream, job.last_sequence());
+    streams.Remove(*id, stream.get());
+  }
 }
 
 }  // namespace policy_reuse::server

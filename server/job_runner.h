@@ -43,6 +43,9 @@ namespace policy_reuse::server {
 struct JobControl {
   std::atomic<bool> cancel{false};          // CancelJob: end as CANCELLED.
   const std::atomic<bool>* stop = nullptr;  // Server shutdown: leave RUNNING, resume later.
+  // The lease could not be renewed (scheduler.h): another replica may own
+  // the job by now, so the run stops at its next trial without writing.
+  std::atomic<bool> lease_lost{false};
 };
 
 struct RunnerOptions {
@@ -56,7 +59,9 @@ struct RunnerOptions {
 inline constexpr int kPolicyTestTrials = 1000;
 
 // Runs `claimed` (just claimed from the store) until it ends, the server
-// stops, or its lease is lost (a stale run writes nothing and stops).
+// stops, or its lease is lost (a stale run writes nothing and stops). A run
+// that stops without ending the job leaves the job's stream in `streams`
+// for its watchers: the job goes on after a restart or on another replica.
 void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, JobControl& control,
             const RunnerOptions& options);
 

@@ -167,6 +167,14 @@ std::shared_ptr<JobStream> StreamRegistry::Find(int64_t job_id) const {
   return it == streams_.end() ? nullptr : it->second;
 }
 
+std::vector<int64_t> StreamRegistry::JobIds() const {
+  std::vector<int64_t> ids;
+  absl::MutexLock lock(&mu_);
+  ids.reserve(streams_.size());
+  for (const auto& [id, stream] : streams_) ids.push_back(id);
+  return ids;
+}
+
 void StreamRegistry::Remove(int64_t job_id, const JobStream* stream) {
   std::shared_ptr<JobStream> removed;  // Released outside the lock.
   absl::MutexLock lock(&mu_);

@@ -100,7 +100,10 @@ class JobStream {
 //
 // A stream exists while its job runs, and also while anyone watches a job
 // that is queued: its watchers wait on it, costing nothing, until the job
-// starts or ends. Whoever ends a job Finishes and Removes its stream.
+// starts or ends. Whoever ends a job Finishes and Removes its stream. On a
+// database shared by replicas, a job may run on another replica: the
+// scheduler's change feed (scheduler.h) then Advances and Finishes its
+// stream here, and its watchers read its events from the store.
 //
 // A job hands its batches over with PublishLater and FinishLater, which
 // only queue them: a thread of the registry's own publishes them in order.
@@ -126,6 +129,8 @@ class StreamRegistry {
   std::shared_ptr<JobStream> Open(int64_t job_id, const std::string& job_name, int64_t stored_last);
   // Null when there is none.
   std::shared_ptr<JobStream> Find(int64_t job_id) const;
+  // The ids of the jobs that have a stream, in order.
+  std::vector<int64_t> JobIds() const;
   // Forgets the job's stream if it is `stream`.
   void Remove(int64_t job_id, const JobStream* stream);
   // Finishes and forgets the job's stream, if any: the job ended outside a

@@ -110,6 +110,10 @@ ABSL_FLAG(std::string, http_static_dir, "",
 ABSL_FLAG(int, http_max_sse_connections, 32,
           "Most open /api/jobs/{n}/events streams; each holds one HTTP thread.");
 ABSL_FLAG(int64_t, http_max_body_bytes, 1 << 20, "Largest HTTP request body.");
+ABSL_FLAG(double, lease_seconds, absl::ToDoubleSeconds(policy_reuse::server::kDefaultLease),
+          "PostgreSQL replicas: how long a replica's claim on a running job holds without a "
+          "renewal (its heartbeat renews it every third of this); a replica that dies loses its "
+          "jobs to the others this long after its last renewal.");
 ABSL_FLAG(int, checkpoint_trials, policy_reuse::server::RunnerOptions{}.checkpoint_trials,
           "A running job stores a checkpoint at most this many trials after the last one.");
 ABSL_FLAG(absl::Duration, checkpoint_interval,
@@ -161,6 +165,11 @@ int main(int argc, char** argv) {
   store_options.max_readers = absl::GetFlag(FLAGS_sqlite_readers);
   if (store_options.max_readers < 1) return Fail("--sqlite_readers must be at least 1");
   store_options.postgres.max_connections = absl::GetFlag(FLAGS_pg_connections);
+  const double lease_seconds = absl::GetFlag(FLAGS_lease_seconds);
+  if (!(lease_seconds >= 0.3 && lease_seconds <= 86400)) {
+    return Fail("--lease_seconds must be between 0.3 and 86400");
+  }
+  store_options.lease = absl::Seconds(lease_seconds);
   if (store_options.postgres.max_connections < 1)
     return Fail("--pg_connections must be at least 1");
   if (absl::GetFlag(FLAGS_durability) == "full") {
@@ -221,6 +230,7 @@ int main(int argc, char** argv) {
   scheduling.workers = workers;
   scheduling.queue_limit = absl::GetFlag(FLAGS_queue_limit);
   scheduling.worker_nice = absl::GetFlag(FLAGS_worker_nice);
+  scheduling.lease = store_options.lease;
   if (scheduling.worker_nice < 0 || scheduling.worker_nice > 19)
     return Fail("--worker_nice must be between 0 and 19");
   scheduling.runner.checkpoint_trials = absl::GetFlag(FLAGS_checkpoint_trials);

@@ -18,6 +18,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
 #include "absl/strings/strip.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
@@ -93,13 +94,19 @@ ALTER TABLE policies ALTER COLUMN q_table SET STORAGE EXTERNAL;
 ALTER TABLE job_checkpoints ALTER COLUMN data SET STORAGE EXTERNAL;
 ALTER TABLE job_event_batches ALTER COLUMN data SET STORAGE EXTERNAL;
 )sql",
+    // 2: leases that expire, for replicas sharing the database. A RUNNING
+    // row without an expiry (claimed by a one-server prserver of schema 1)
+    // counts as expired.
+    R"sql(
+ALTER TABLE jobs ADD COLUMN lease_expires TIMESTAMPTZ;
+)sql",
 };
 static_assert(std::size(kMigrations) == kPostgresSchemaVersion);
 
-// The advisory lock that says "a prserver has this database open":
-// pg_locks shows it as classid 'prsv', objid 1.
-constexpr int64_t kLockClass = 0x70727376;
-constexpr int64_t kLockKey = (kLockClass << 32) | 1;
+// The channel every job change is announced on (NOTIFY is per database, so
+// replicas of other databases on the same cluster hear nothing of it). The
+// payload: "id state cancel_requested last_sequence owner".
+constexpr char kChangeChannel[] = "prserver_job_changes";
 
 // How long a transaction is tried again after serialization failures,
 // deadlocks or broken connections before UNAVAILABLE.
@@ -270,6 +277,32 @@ int64_t StoredLastSequence(Tx& tx, int64_t id) {
       .as<int64_t>();
 }
 
+// Announces job `id` as this transaction leaves it, to every replica
+// (delivered at COMMIT, in commit order, and not at all on a rollback).
+void NotifyChange(Tx& tx, int64_t id) {
+  tx.exec_params(
+      "SELECT pg_notify($1, id || ' ' || state || ' ' || cancel_requested::int || ' ' ||"
+      " COALESCE((SELECT MAX(last_seq) FROM job_event_batches WHERE job_id = $2), 0) || ' ' ||"
+      " COALESCE(owner, '')) FROM jobs WHERE id = $2",
+      kChangeChannel, id);
+}
+
+std::optional<JobChange> ParseChange(const std::string& payload) {
+  const std::vector<std::string> parts = absl::StrSplit(payload, absl::MaxSplits(' ', 4));
+  JobChange change;
+  int state = 0;
+  int cancel = 0;
+  if (parts.size() != 5 || !absl::SimpleAtoi(parts[0], &change.job_id) ||
+      !absl::SimpleAtoi(parts[1], &state) || !absl::SimpleAtoi(parts[2], &cancel) ||
+      !absl::SimpleAtoi(parts[3], &change.last_sequence) || !pb::JobState_IsValid(state)) {
+    return std::nullopt;
+  }
+  change.state = static_cast<pb::JobState>(state);
+  change.cancel_requested = cancel != 0;
+  change.owner = parts[4];
+  return change;
+}
+
 std::vector<int64_t> IdsInState(Tx& tx, pb::JobState state, bool lock) {
   std::vector<int64_t> ids;
   const pqxx::result r = tx.exec_params(
@@ -348,11 +381,16 @@ absl::Status MarkDamaged(Tx& tx, int64_t id, const JobRow& row) {
   ReleaseJobResources(tx, id);
   LogError(
       absl::StrCat(job.name(), ": ", kDataLossPrefix, job.error().message(), "; marked FAILED"));
-  return InsertEvents(tx, id, {event});
+  if (auto e = InsertEvents(tx, id, {event}); !e.ok()) return e;
+  NotifyChange(tx, id);
+  return absl::OkStatus();
 }
 
+// claim: `id` QUEUED -> RUNNING for `owner`, under a lease that expires
+// `lease_seconds` from now. A row that does not parse is marked FAILED
+// instead (`*damaged`).
 absl::Status ClaimInTransaction(Tx& tx, int64_t id, const std::string& owner,
-                                Store::ClaimedJob* claimed, bool* damaged) {
+                                double lease_seconds, Store::ClaimedJob* claimed, bool* damaged) {
   auto row = ReadJobRow(tx, id);
   if (!row.ok()) return row.status();
   if (auto g = Guard(JobTransition::kClaim, *row, pb::JOB_STATE_RUNNING, JobName(id)); !g.ok())
@@ -363,8 +401,10 @@ absl::Status ClaimInTransaction(Tx& tx, int64_t id, const std::string& owner,
     return MarkDamaged(tx, id, *row);
   }
   claimed->lease = {owner, row->generation + 1};
-  tx.exec_params("UPDATE jobs SET owner = $1, generation = $2 WHERE id = $3", owner,
-                 claimed->lease.generation, id);
+  tx.exec_params(
+      "UPDATE jobs SET owner = $1, generation = $2, lease_expires = now() + make_interval(secs => "
+      "$3) WHERE id = $4",
+      owner, claimed->lease.generation, lease_seconds, id);
   const std::vector<pb::JobEvent> events = StartRun(job);
   if (auto w = WriteJobRow(tx, JobTransition::kClaim, id, job, &claimed->lease); !w.ok()) return w;
   if (auto e = InsertEvents(tx, id, events); !e.ok()) return e;
@@ -374,6 +414,43 @@ absl::Status ClaimInTransaction(Tx& tx, int64_t id, const std::string& owner,
   if (!checkpoint.empty()) claimed->checkpoint = BytesOf(checkpoint[0][0]);
   claimed->last_sequence = StoredLastSequence(tx, id);
   claimed->job = std::move(job);
+  NotifyChange(tx, id);
+  return absl::OkStatus();
+}
+
+// interrupt of a RUNNING job (its server stopped, or its lease expired):
+// back to QUEUED (restarts + 1) and `*requeued`, or CANCELLED when its
+// cancel was requested, or FAILED when its row does not parse.
+absl::Status InterruptInTransaction(Tx& tx, int64_t id, bool* requeued) {
+  *requeued = false;
+  auto row = ReadJobRow(tx, id);
+  if (!row.ok()) return row.status();
+  pb::Job job;
+  if (!ParseJobData(id, row->data, &job)) return MarkDamaged(tx, id, *row);
+  if (row->cancel_requested) {
+    if (auto g =
+            Guard(JobTransition::kCancelInterrupted, *row, pb::JOB_STATE_CANCELLED, job.name());
+        !g.ok()) {
+      return g;
+    }
+    job.clear_result();
+    const pb::JobEvent event =
+        EndEvent(tx, job, id, pb::JOB_STATE_CANCELLED, "cancelled by request");
+    if (auto w = WriteJobRow(tx, JobTransition::kCancelInterrupted, id, job, nullptr); !w.ok())
+      return w;
+    ReleaseJobResources(tx, id);
+    if (auto e = InsertEvents(tx, id, {event}); !e.ok()) return e;
+    NotifyChange(tx, id);
+    return absl::OkStatus();
+  }
+  if (auto g = Guard(JobTransition::kInterrupt, *row, pb::JOB_STATE_QUEUED, job.name()); !g.ok()) {
+    return g;
+  }
+  job.set_state(pb::JOB_STATE_QUEUED);
+  job.set_restarts(job.restarts() + 1);
+  if (auto w = WriteJobRow(tx, JobTransition::kInterrupt, id, job, nullptr); !w.ok()) return w;
+  *requeued = true;
+  NotifyChange(tx, id);
   return absl::OkStatus();
 }
 
@@ -406,11 +483,15 @@ absl::StatusOr<std::pair<pb::Job, std::string>> JobOfRequest(Tx& tx,
 class PostgresStore final : public Store {
  public:
   PostgresStore(ParsedUri uri, const StoreOptions& options)
-      : uri_(std::move(uri)), options_(options.postgres) {}
+      : uri_(std::move(uri)),
+        options_(options.postgres),
+        lease_seconds_(absl::ToDoubleSeconds(std::max(options.lease, absl::ZeroDuration()))) {}
   ~PostgresStore() override;
 
-  // Connects, takes the server lock, migrates, adds the office domain.
+  // Connects, migrates, adds the office domain.
   absl::Status Init();
+
+  bool shared() const override { return true; }
 
   using Store::FinishJob;
   using Store::RecordProgress;
@@ -440,6 +521,10 @@ class PostgresStore final : public Store {
                                       int64_t checkpoint_sequence) override;
   absl::Status FinishJob(const pb::Job& job, const JobLease& lease, const EventBatch& events,
                          const pb::Policy* policy, const std::string* q_binary) override;
+  absl::StatusOr<bool> RenewLease(int64_t id, const JobLease& lease) override;
+  absl::Status ReleaseLease(int64_t id, const JobLease& lease) override;
+  absl::StatusOr<std::vector<JobChange>> AwaitJobChanges(absl::Duration timeout,
+                                                         bool* missed) override;
   absl::StatusOr<std::vector<int64_t>> InterruptRunningJobs() override;
   absl::StatusOr<pb::Job> CancelQueuedJob(int64_t id) override;
   absl::Status RequestCancel(int64_t id) override;
@@ -476,12 +561,19 @@ class PostgresStore final : public Store {
   absl::StatusOr<std::unique_ptr<pqxx::connection>> Connect();
   absl::StatusOr<std::unique_ptr<pqxx::connection>> Acquire();
   void Release(std::unique_ptr<pqxx::connection> conn);
-  absl::Status TakeServerLock();
   absl::Status Migrate();
+  // Renews (or, with `release`, ends) a lease: see RenewLease.
+  absl::StatusOr<bool> SetLease(int64_t id, const JobLease& lease, bool release);
 
   const ParsedUri uri_;
   const PostgresOptions options_;
-  std::unique_ptr<pqxx::connection> lock_session_;  // Holds the advisory lock.
+  const double lease_seconds_;
+  // AwaitJobChanges' own session, which LISTENs on kChangeChannel; null
+  // until the first call and after it broke.
+  absl::Mutex listen_mu_;
+  std::unique_ptr<pqxx::connection> listen_conn_ ABSL_GUARDED_BY(listen_mu_);
+  std::unique_ptr<pqxx::notification_receiver> receiver_ ABSL_GUARDED_BY(listen_mu_);
+  std::vector<std::string> received_ ABSL_GUARDED_BY(listen_mu_);  // Payloads.
   absl::Mutex mu_;
   std::vector<std::unique_ptr<pqxx::connection>> idle_ ABSL_GUARDED_BY(mu_);
   int open_ ABSL_GUARDED_BY(mu_) = 0;  // Idle or in use.
@@ -489,10 +581,12 @@ class PostgresStore final : public Store {
 
 PostgresStore::~PostgresStore() {
   {
-    absl::MutexLock lock(&mu_);
-    idle_.clear();
+    absl::MutexLock lock(&listen_mu_);
+    receiver_.reset();
+    listen_conn_.reset();
   }
-  lock_session_.reset();  // Releases the server lock.
+  absl::MutexLock lock(&mu_);
+  idle_.clear();
 }
 
 absl::StatusOr<std::unique_ptr<pqxx::connection>> PostgresStore::Connect() {
@@ -617,37 +711,6 @@ absl::Status PostgresStore::Run(Isolation isolation, const Body& body,
   }
 }
 
-absl::Status PostgresStore::TakeServerLock() {
-  auto conn = Connect();
-  if (!conn.ok()) return conn.status();
-  try {
-    pqxx::nontransaction tx(**conn);
-    if (tx.exec_params1("SELECT pg_try_advisory_lock($1)", kLockKey)[0].as<bool>()) {
-      lock_session_ = *std::move(conn);
-      return absl::OkStatus();
-    }
-    const pqxx::result holder = tx.exec_params(
-        "SELECT a.application_name, a.pid FROM pg_locks l JOIN pg_stat_activity a"
-        " ON a.pid = l.pid WHERE l.locktype = 'advisory' AND l.granted"
-        " AND l.database = (SELECT oid FROM pg_database WHERE datname = current_database())"
-        " AND l.classid::bigint = $1 AND l.objid::bigint = 1 AND l.objsubid = 1",
-        kLockClass);
-    std::string who = "unknown";
-    if (!holder.empty()) {
-      who = absl::StrCat(holder[0][0].c_str(), ", PostgreSQL backend pid ", holder[0][1].c_str());
-    }
-    return absl::FailedPreconditionError(absl::StrCat(
-        "database ", uri_.display, " is in use by another prserver (", who,
-        "); two servers on one database would both run its jobs (replicas are not supported "
-        "yet)"));
-  } catch (const pqxx::sql_error& e) {
-    return FromSqlError(e);
-  } catch (const std::exception& e) {
-    return absl::UnavailableError(
-        absl::StrCat("PostgreSQL at ", uri_.display, ": ", Trimmed(e.what())));
-  }
-}
-
 absl::Status PostgresStore::Migrate() {
   int version = 0;
   absl::Status s = Write([&](Tx& tx) -> absl::Status {
@@ -692,7 +755,6 @@ absl::Status PostgresStore::Migrate() {
 }
 
 absl::Status PostgresStore::Init() {
-  if (auto s = TakeServerLock(); !s.ok()) return s;
   if (auto s = Migrate(); !s.ok()) return s;
   const pb::Domain office = OfficeDomain();
   return Write([&](Tx& tx) {
@@ -946,7 +1008,9 @@ absl::StatusOr<pb::Job> PostgresStore::InsertJob(NewJob in, bool* existed) {
     }
     pb::JobEvent event = in.first_event;
     event.set_job(job.name());
-    return InsertEvents(tx, id, {event});
+    if (auto e = InsertEvents(tx, id, {event}); !e.ok()) return e;
+    NotifyChange(tx, id);  // Wakes the claimers of every replica.
+    return absl::OkStatus();
   });
   if (!s.ok()) return s;
   return job;
@@ -1026,7 +1090,7 @@ absl::StatusOr<Store::ClaimedJob> PostgresStore::ClaimJob(int64_t id, const std:
   absl::Status s = WriteJob(
       [&](Tx& tx) {
         damaged = false;
-        return ClaimInTransaction(tx, id, owner, &claimed, &damaged);
+        return ClaimInTransaction(tx, id, owner, lease_seconds_, &claimed, &damaged);
       },
       &committed);
   if (!s.ok()) return s;
@@ -1048,16 +1112,28 @@ absl::StatusOr<std::optional<Store::ClaimedJob>> PostgresStore::ClaimNextJob(
       [&](Tx& tx) -> absl::Status {
         claimed.reset();
         for (;;) {
-          // The oldest QUEUED row no other transaction holds: concurrent
-          // claimers each take another one, without waiting.
+          // The oldest QUEUED row, or RUNNING row whose lease expired, that
+          // no other transaction holds: concurrent claimers each take
+          // another one, without waiting.
           const pqxx::result next = tx.exec_params(
-              "SELECT id FROM jobs WHERE state = $1 ORDER BY id LIMIT 1 FOR UPDATE SKIP LOCKED",
-              static_cast<int>(pb::JOB_STATE_QUEUED));
+              "SELECT id, state, COALESCE(owner, '') FROM jobs WHERE state = $1 OR (state = $2"
+              " AND (lease_expires IS NULL OR lease_expires <= now()))"
+              " ORDER BY id LIMIT 1 FOR UPDATE SKIP LOCKED",
+              static_cast<int>(pb::JOB_STATE_QUEUED), static_cast<int>(pb::JOB_STATE_RUNNING));
           if (next.empty()) return absl::OkStatus();
+          const int64_t id = next[0][0].as<int64_t>();
+          if (next[0][1].as<int>() == pb::JOB_STATE_RUNNING) {
+            // Its owner died or lost the database: interrupt it, as a
+            // restart would, and claim it below.
+            bool requeued = false;
+            if (auto i = InterruptInTransaction(tx, id, &requeued); !i.ok()) return i;
+            LogInfo(absl::StrCat(JobName(id), ": the lease of ", next[0][2].c_str(), " expired; ",
+                                 requeued ? "resuming it" : "it ended instead"));
+            if (!requeued) continue;
+          }
           ClaimedJob job;
           bool damaged = false;
-          if (auto c = ClaimInTransaction(tx, next[0][0].as<int64_t>(), owner, &job, &damaged);
-              !c.ok()) {
+          if (auto c = ClaimInTransaction(tx, id, owner, lease_seconds_, &job, &damaged); !c.ok()) {
             return c;
           }
           if (!damaged) {
@@ -1098,6 +1174,7 @@ absl::StatusOr<bool> PostgresStore::RecordProgress(const pb::Job& job, const Job
         cancel_requested = row->cancel_requested;
         if (auto w = WriteJobRow(tx, JobTransition::kProgress, *id, job, &lease); !w.ok()) return w;
         InsertEvents(tx, *id, events);
+        if (!events.empty()) NotifyChange(tx, *id);
         if (checkpoint == nullptr) return absl::OkStatus();
         tx.exec_params(
             "INSERT INTO job_checkpoints(job_id, sequence, data) VALUES($1, $2, $3)"
@@ -1140,46 +1217,117 @@ absl::Status PostgresStore::FinishJob(const pb::Job& job, const JobLease& lease,
           if (auto p = InsertPolicyRow(tx, *policy, *q_binary, *id); !p.ok()) return p;
         }
         ReleaseJobResources(tx, *id);
+        NotifyChange(tx, *id);
         return absl::OkStatus();
       },
       &committed);
 }
 
+absl::StatusOr<bool> PostgresStore::SetLease(int64_t id, const JobLease& lease, bool release) {
+  bool cancel_requested = false;
+  absl::Status s = WriteJob([&](Tx& tx) -> absl::Status {
+    auto row = ReadJobRow(tx, id);
+    if (!row.ok()) return row.status();
+    if (auto l = CheckLease(*row, lease, JobName(id)); !l.ok()) return l;
+    const JobTransition transition =
+        release ? JobTransition::kReleaseLease : JobTransition::kRenewLease;
+    if (auto g = Guard(transition, *row, pb::JOB_STATE_RUNNING, JobName(id)); !g.ok()) {
+      return absl::AbortedError(g.message());  // It ended: the run is stale.
+    }
+    cancel_requested = row->cancel_requested;
+    tx.exec_params(
+        "UPDATE jobs SET lease_expires = now() + make_interval(secs => $1) WHERE id = $2",
+        release ? 0.0 : lease_seconds_, id);
+    if (release) NotifyChange(tx, id);  // Claimers elsewhere resume it now.
+    return absl::OkStatus();
+  });
+  if (!s.ok()) return s;
+  return cancel_requested;
+}
+
+absl::StatusOr<bool> PostgresStore::RenewLease(int64_t id, const JobLease& lease) {
+  return SetLease(id, lease, /*release=*/false);
+}
+
+absl::Status PostgresStore::ReleaseLease(int64_t id, const JobLease& lease) {
+  return SetLease(id, lease, /*release=*/true).status();
+}
+
+namespace {
+
+// Keeps the payloads of kChangeChannel's notifications.
+class ChangeReceiver final : public pqxx::notification_receiver {
+ public:
+  ChangeReceiver(pqxx::connection_base& conn, std::vector<std::string>& into)
+      : pqxx::notification_receiver(conn, kChangeChannel), into_(into) {}
+  void operator()(const std::string& payload, int) override { into_.push_back(payload); }
+
+ private:
+  std::vector<std::string>& into_;
+};
+
+}  // namespace
+
+absl::StatusOr<std::vector<JobChange>> PostgresStore::AwaitJobChanges(absl::Duration timeout,
+                                                                      bool* missed) {
+  absl::MutexLock lock(&listen_mu_);
+  *missed = false;
+  if (listen_conn_ == nullptr) {
+    auto conn = Connect();
+    if (!conn.ok()) {
+      // Not reachable: wait as a call that heard nothing would, so callers
+      // that loop do not spin.
+      absl::SleepFor(timeout);
+      return conn.status();
+    }
+    try {
+      listen_conn_ = *std::move(conn);
+      receiver_ = std::make_unique<ChangeReceiver>(*listen_conn_, received_);
+      // LISTEN is issued when the receiver registers; a change committed
+      // before it may be unheard.
+      listen_conn_->get_notifs();
+    } catch (const std::exception& e) {
+      receiver_.reset();
+      listen_conn_.reset();
+      absl::SleepFor(timeout);
+      return absl::UnavailableError(absl::StrCat("cannot LISTEN on PostgreSQL at ", uri_.display,
+                                                 ": ", Trimmed(e.what())));
+    }
+    *missed = true;
+  }
+  try {
+    if (received_.empty()) {
+      const int64_t micros = std::max<int64_t>(0, absl::ToInt64Microseconds(timeout));
+      listen_conn_->await_notification(micros / 1000000, micros % 1000000);
+    }
+    listen_conn_->get_notifs();
+    if (!listen_conn_->is_open()) throw pqxx::broken_connection("the LISTEN session closed");
+  } catch (const std::exception& e) {
+    // A database restart or a lost socket: listen again on the next call,
+    // which says that changes may have been missed.
+    receiver_.reset();
+    listen_conn_.reset();
+    received_.clear();
+    return absl::UnavailableError(absl::StrCat("lost the LISTEN session to PostgreSQL at ",
+                                               uri_.display, ": ", Trimmed(e.what())));
+  }
+  std::vector<JobChange> changes;
+  changes.reserve(received_.size());
+  for (const std::string& payload : received_) {
+    if (auto change = ParseChange(payload)) changes.push_back(*std::move(change));
+  }
+  received_.clear();
+  return changes;
+}
+
 absl::StatusOr<std::vector<int64_t>> PostgresStore::InterruptRunningJobs() {
-  std::vector<int64_t> requeued;
+  std::vector<int64_t> requeued_ids;
   absl::Status s = Write([&](Tx& tx) -> absl::Status {
-    requeued.clear();
+    requeued_ids.clear();
     for (const int64_t id : IdsInState(tx, pb::JOB_STATE_RUNNING, /*lock=*/true)) {
-      auto row = ReadJobRow(tx, id);
-      if (!row.ok()) return row.status();
-      pb::Job job;
-      if (!ParseJobData(id, row->data, &job)) {
-        if (auto m = MarkDamaged(tx, id, *row); !m.ok()) return m;
-        continue;
-      }
-      if (row->cancel_requested) {
-        if (auto g =
-                Guard(JobTransition::kCancelInterrupted, *row, pb::JOB_STATE_CANCELLED, job.name());
-            !g.ok()) {
-          return g;
-        }
-        job.clear_result();
-        const pb::JobEvent event =
-            EndEvent(tx, job, id, pb::JOB_STATE_CANCELLED, "cancelled by request");
-        if (auto w = WriteJobRow(tx, JobTransition::kCancelInterrupted, id, job, nullptr); !w.ok())
-          return w;
-        ReleaseJobResources(tx, id);
-        if (auto e = InsertEvents(tx, id, {event}); !e.ok()) return e;
-        continue;
-      }
-      if (auto g = Guard(JobTransition::kInterrupt, *row, pb::JOB_STATE_QUEUED, job.name());
-          !g.ok()) {
-        return g;
-      }
-      job.set_state(pb::JOB_STATE_QUEUED);
-      job.set_restarts(job.restarts() + 1);
-      if (auto w = WriteJobRow(tx, JobTransition::kInterrupt, id, job, nullptr); !w.ok()) return w;
-      requeued.push_back(id);
+      bool requeued = false;
+      if (auto i = InterruptInTransaction(tx, id, &requeued); !i.ok()) return i;
+      if (requeued) requeued_ids.push_back(id);
     }
     for (const int64_t id : IdsInState(tx, pb::JOB_STATE_QUEUED, /*lock=*/true)) {
       auto row = ReadJobRow(tx, id);
@@ -1191,7 +1339,7 @@ absl::StatusOr<std::vector<int64_t>> PostgresStore::InterruptRunningJobs() {
     return absl::OkStatus();
   });
   if (!s.ok()) return s;
-  return requeued;
+  return requeued_ids;
 }
 
 absl::StatusOr<pb::Job> PostgresStore::CancelQueuedJob(int64_t id) {
@@ -1214,7 +1362,9 @@ absl::StatusOr<pb::Job> PostgresStore::CancelQueuedJob(int64_t id) {
         EndEvent(tx, job, id, pb::JOB_STATE_CANCELLED, "cancelled by request while queued");
     if (auto w = WriteJobRow(tx, JobTransition::kCancelQueued, id, job, nullptr); !w.ok()) return w;
     ReleaseJobResources(tx, id);
-    return InsertEvents(tx, id, {event});
+    if (auto e = InsertEvents(tx, id, {event}); !e.ok()) return e;
+    NotifyChange(tx, id);
+    return absl::OkStatus();
   });
   if (!s.ok()) return s;
   if (damaged) return absl::DataLossError(absl::StrCat(JobName(id), " does not parse"));
@@ -1233,6 +1383,8 @@ absl::Status PostgresStore::RequestCancel(int64_t id) {
         absl::StrCat("UPDATE jobs SET cancel_requested = TRUE WHERE id = $1 AND state IN ",
                      FromStatesSql(JobTransition::kRequestCancel)),
         id);
+    // Its owner, on whichever replica, hears of it at once.
+    NotifyChange(tx, id);
     return absl::OkStatus();
   });
 }

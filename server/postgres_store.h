@@ -7,8 +7,8 @@
 // PGPASSWORD, which libpq reads itself; a URI that holds one is refused, as
 // every local user can read a command line. Open adds what the URI does not
 // say: connect_timeout (StoreOptions.postgres), TCP keepalives, and
-// application_name "prserver host:pid" (how a second server names the
-// first in its message, and how pg_stat_activity shows this one).
+// application_name "prserver host:pid" (how pg_stat_activity shows each
+// replica).
 //
 // Transactions, on a pool of at most StoreOptions.postgres.max_connections
 // connections (one per transaction while it runs):
@@ -29,17 +29,16 @@
 // during COMMIT is UNAVAILABLE at once: the write may or may not have been
 // committed.
 //
-// One prserver per database: Open takes a session advisory lock
-// (pg_try_advisory_lock) on a connection of its own for the store's life;
-// PostgreSQL releases it when that session ends (the process exits or dies,
-// and its socket closes). A second prserver on the same database refuses to
-// start, naming the first. The lease of a run is (owner id, generation) as
-// in SQLite: every write of a run is conditional on both. The lock is what
-// makes InterruptRunningJobs at start-up safe (no other process runs jobs
-// of this database). If the database restarts, the lock session is gone:
-// the store goes on (its pool reconnects) but no longer excludes a second
-// server until it is restarted itself. Replicas sharing one database need
-// leases that expire and a heartbeat instead (not yet).
+// Replicas: any number of prservers may share one database (shared() is
+// true; see store.h, Leases). A claim or a renewal sets the lease's expiry,
+// lease_expires = now() + StoreOptions.lease on the database's clock;
+// ClaimNextJob's SKIP LOCKED query takes a RUNNING row whose lease expired
+// as it takes a QUEUED one, interrupting and claiming it in one
+// transaction. Every transaction that changes a job ends with a
+// pg_notify on the channel prserver_job_changes (NOTIFY is scoped to the
+// database) whose payload is "id state cancel_requested last_sequence
+// owner", delivered at COMMIT in commit order; AwaitJobChanges LISTENs on a
+// session of its own, outside the pool, made again when it breaks.
 //
 // Schema: table schema_version (one row), migrated up to
 // kPostgresSchemaVersion at Open, each migration one transaction. A database
@@ -57,7 +56,7 @@
 
 namespace policy_reuse::server {
 
-inline constexpr int kPostgresSchemaVersion = 1;
+inline constexpr int kPostgresSchemaVersion = 2;
 
 // Store::Open for a PostgreSQL URI.
 absl::StatusOr<std::unique_ptr<Store>> OpenPostgresStore(const std::string& uri,

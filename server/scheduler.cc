@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <optional>
 #include <utility>
 
 #include "absl/random/random.h"
@@ -31,6 +32,18 @@ Scheduler::Scheduler(Store& store, StreamRegistry& streams, SchedulerOptions opt
     : store_(store), streams_(streams), options_(options), owner_(MakeOwnerId()) {}
 
 absl::Status Scheduler::Start() {
+  if (store_.shared()) {
+    // Jobs left RUNNING are other replicas' (or a dead one's, reclaimed
+    // when their lease expires); no queue is kept here.
+    LogInfo(absl::StrCat("sharing the database with any other replicas as ", owner_, "; leases of ",
+                         absl::FormatDuration(options_.lease)));
+    for (int i = 0; i < std::max(1, options_.workers); ++i) {
+      workers_.emplace_back([this] { SharedWorkerLoop(); });
+    }
+    heartbeat_ = std::thread([this] { HeartbeatLoop(); });
+    feed_ = std::thread([this] { FeedLoop(); });
+    return absl::OkStatus();
+  }
   auto interrupted = store_.InterruptRunningJobs();
   if (!interrupted.ok()) return interrupted.status();
   for (const int64_t id : *interrupted) {
@@ -51,12 +64,20 @@ absl::Status Scheduler::Start() {
 absl::StatusOr<pb::Job> Scheduler::Submit(const pb::JobSpec& spec, const std::string& request_id,
                                           const std::string& request_fingerprint,
                                           const std::vector<std::string>& warnings) {
+  // Replicas: every replica's jobs count, as the store has them.
+  std::optional<int> in_store;
+  if (store_.shared()) {
+    auto active = ActiveInStore();
+    if (!active.ok()) return active.status();
+    in_store = *active;
+  }
   {
     // Reserve a place, so concurrent submissions insert into the store in
     // parallel rather than one at a time under the lock.
     absl::MutexLock lock(&mu_);
     if (stop_.load()) return absl::UnavailableError("the server is shutting down");
-    const int active = static_cast<int>(queue_.size() + running_.size()) + reserved_;
+    const int active =
+        in_store.value_or(static_cast<int>(queue_.size() + running_.size())) + reserved_;
     if (active >= options_.queue_limit) {
       return absl::ResourceExhaustedError(absl::StrCat("the job queue is full: ", active,
                                                        " jobs are queued or running (limit ",
@@ -81,7 +102,9 @@ absl::StatusOr<pb::Job> Scheduler::Submit(const pb::JobSpec& spec, const std::st
   absl::MutexLock lock(&mu_);
   --reserved_;
   if (!job.ok()) return job.status();
-  if (!existed) {
+  if (!existed && store_.shared()) {
+    ++work_signal_;  // A worker here may claim it before any notification.
+  } else if (!existed) {
     auto id = ParseJobName("name", job->name());
     if (id.ok()) queue_.push_back(*id);
   }
@@ -112,16 +135,21 @@ absl::StatusOr<pb::Job> Scheduler::Cancel(int64_t job_id) {
   }
   // The request is stored, so the job can no longer end otherwise; tell its
   // worker at once, and give it a moment to end.
+  bool here = false;
   {
     absl::MutexLock lock(&mu_);
     if (auto running = running_.find(job_id); running != running_.end()) {
-      running->second->cancel = true;
+      here = true;
+      running->second.control->cancel = true;
       const auto ended = [this, job_id]() ABSL_SHARED_LOCKS_REQUIRED(mu_) {
         return running_.count(job_id) == 0;
       };
       mu_.AwaitWithTimeout(absl::Condition(&ended), absl::Seconds(10));
     }
   }
+  // Running on another replica, which hears of the request through the
+  // change feed (or at its next write or renewal).
+  if (!here && store_.shared()) AwaitRemoteEnd(job_id);
   return store_.GetJob(job_id);
 }
 
@@ -141,7 +169,9 @@ void Scheduler::WorkerLoop() {
       queue_.pop_front();
       control = std::make_shared<JobControl>();
       control->stop = &stop_;
-      running_[id] = control;
+      Running& running = running_[id];
+      running.control = control;
+      running.renewed = absl::Now();
     }
     auto claimed = store_.ClaimJob(id, owner_);
     bool retry = false;
@@ -176,6 +206,14 @@ void Scheduler::Shutdown() {
     if (w.joinable()) w.join();
   }
   workers_.clear();
+  {
+    // The heartbeat renews the leases of the runs stopping until they are
+    // all done.
+    absl::MutexLock lock(&mu_);
+    workers_done_ = true;
+  }
+  if (heartbeat_.joinable()) heartbeat_.join();
+  if (feed_.joinable()) feed_.join();
 }
 
 }  // namespace policy_reuse::server

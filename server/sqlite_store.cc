@@ -1075,6 +1075,33 @@ absl::Status SqliteStore::FinishJob(const pb::Job& job, const JobLease& lease,
   });
 }
 
+// One server holds the file (the flock), so its leases never expire: a
+// renewal or a release only checks that the run still owns the job.
+absl::StatusOr<bool> SqliteStore::RenewLease(int64_t id, const JobLease& lease) {
+  bool cancel_requested = false;
+  absl::Status s = Read([&](Connection& db) -> absl::Status {
+    auto row = ReadJobRow(db, id);
+    if (!row.ok()) return row.status();
+    if (auto l = CheckLease(*row, lease, JobName(id)); !l.ok()) return l;
+    if (auto g = Guard(JobTransition::kRenewLease, *row, pb::JOB_STATE_RUNNING, JobName(id));
+        !g.ok()) {
+      return absl::AbortedError(g.message());
+    }
+    cancel_requested = row->cancel_requested;
+    return absl::OkStatus();
+  });
+  if (!s.ok()) return s;
+  return cancel_requested;
+}
+
+absl::Status SqliteStore::ReleaseLease(int64_t id, const JobLease& lease) {
+  return RenewLease(id, lease).status();
+}
+
+absl::StatusOr<std::vector<JobChange>> SqliteStore::AwaitJobChanges(absl::Duration, bool*) {
+  return absl::UnimplementedError("a SQLite database has one server: no other announces changes");
+}
+
 absl::StatusOr<std::vector<int64_t>> SqliteStore::InterruptRunningJobs() {
   std::vector<int64_t> requeued;
   absl::Status s = Write([&](Connection& db) -> absl::Status {

@@ -43,6 +43,7 @@ class SqliteStore final : public Store {
   using Store::FinishJob;
   using Store::RecordProgress;
 
+  bool shared() const override { return false; }
   absl::Status CreateDomain(const pb::Domain& domain) override;
   absl::StatusOr<pb::Domain> GetDomain(const std::string& id) override;
   absl::StatusOr<Page<pb::Domain>> ListDomains(int page_size, const std::string& after) override;
@@ -68,6 +69,10 @@ class SqliteStore final : public Store {
                                       int64_t checkpoint_sequence) override;
   absl::Status FinishJob(const pb::Job& job, const JobLease& lease, const EventBatch& events,
                          const pb::Policy* policy, const std::string* q_binary) override;
+  absl::StatusOr<bool> RenewLease(int64_t id, const JobLease& lease) override;
+  absl::Status ReleaseLease(int64_t id, const JobLease& lease) override;
+  absl::StatusOr<std::vector<JobChange>> AwaitJobChanges(absl::Duration timeout,
+                                                         bool* missed) override;
   absl::StatusOr<std::vector<int64_t>> InterruptRunningJobs() override;
   absl::StatusOr<pb::Job> CancelQueuedJob(int64_t id) override;
   absl::Status RequestCancel(int64_t id) override;

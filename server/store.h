@@ -37,8 +37,9 @@
 //                       a page key not from this list.
 //   FAILED_PRECONDITION a job transition from a state it does not start
 //                       from (job_lifecycle.h); deleting what is in use or
-//                       built in; at Open: the database is in use by another
-//                       prserver, or has a schema newer than this binary.
+//                       built in; at Open: the SQLite file is in use by
+//                       another prserver, or the database has a schema
+//                       newer than this binary.
 //   ABORTED             a lease that is no longer the job's (a stale run):
 //                       nothing was written and the caller must stop.
 //   CANCELLED           FinishJob of a job whose cancel was requested, other
@@ -53,13 +54,24 @@
 //
 // Leases: the owner of a RUNNING job's run is (owner id, generation), set by
 // a claim, which increments the generation. Every write of the owner is
-// conditional on both, so a run that lost the job can never write. One
-// prserver per database: SQLite holds an flock on the file, PostgreSQL a
-// session advisory lock on the database, each released by the system when
-// the process (or its connection) dies; so InterruptRunningJobs at start-up
-// may re-queue every RUNNING job, none can be running elsewhere. (Several
-// replicas on one PostgreSQL database need leases that expire, renewed by a
-// heartbeat; not yet.)
+// conditional on both, so a run that lost the job can never write (ABORTED).
+//   - SQLite is one server's: an flock on the file, released by the system
+//     when the process dies, keeps out a second one, so a lease lasts as long
+//     as the process, and InterruptRunningJobs at start-up re-queues every
+//     RUNNING job (none can be running elsewhere).
+//   - PostgreSQL is shared by any number of prserver replicas (shared() is
+//     true). A lease also has an expiry, StoreOptions.lease after the claim
+//     or the latest RenewLease (the database's clock, so replicas' clocks do
+//     not matter). ClaimNextJob takes, besides QUEUED jobs, RUNNING jobs
+//     whose lease expired: their owner died or lost the database. Such a
+//     reclaim is an interrupt (restarts + 1; or the job ends CANCELLED when
+//     its cancel was requested) and a claim in one transaction, so the job
+//     resumes from its checkpoint as after a restart. The stale owner's
+//     writes then fail on the generation, whatever its clock says.
+//     InterruptRunningJobs must not be called (it would take running jobs
+//     from live replicas). Every committed job change is announced to every
+//     replica (AwaitJobChanges: LISTEN/NOTIFY), so that watchers and cancels
+//     work from any replica.
 //
 // Thread safety: every method may be called from any number of threads at
 // once. Job ids increase and are never reused.
@@ -113,6 +125,13 @@ struct PostgresOptions {
   bool synchronous_commit = false;
 };
 
+// How long a lease holds a job for its owner without a renewal, by default
+// (prserver's --lease_seconds). Owners renew every third of it
+// (HeartbeatInterval), so two renewals in a row may fail before the lease
+// is lost.
+inline constexpr absl::Duration kDefaultLease = absl::Seconds(10);
+inline absl::Duration HeartbeatInterval(absl::Duration lease) { return lease / 3; }
+
 struct StoreOptions {
   SqliteOptions sqlite;  // SQLite only.
   // SQLite only: most reader connections open at once; a read beyond them
@@ -120,6 +139,18 @@ struct StoreOptions {
   // cache).
   int max_readers = 8;
   PostgresOptions postgres;  // PostgreSQL only.
+  // Shared stores (PostgreSQL) only: how long a claim or a renewal holds a
+  // job for its owner. Zero makes every lease expire at once (tests).
+  absl::Duration lease = kDefaultLease;
+};
+
+// A committed change of a job, as AwaitJobChanges announces it.
+struct JobChange {
+  int64_t job_id = 0;
+  pb::JobState state = pb::JOB_STATE_UNSPECIFIED;
+  int64_t last_sequence = 0;  // Of the events stored by then.
+  bool cancel_requested = false;
+  std::string owner;  // The lease's owner, if it ever had one.
 };
 
 // A canonical text form of a goal set, order-insensitive: "x,y;x,y" sorted.
@@ -144,6 +175,10 @@ class Store {
   // when PostgreSQL cannot be reached.
   static absl::StatusOr<std::unique_ptr<Store>> Open(const std::string& db,
                                                      const StoreOptions& options = {});
+
+  // True when other prserver processes may use the database at the same
+  // time (PostgreSQL): see Leases above.
+  virtual bool shared() const = 0;
 
   // --- Domains ---
   virtual absl::Status CreateDomain(const pb::Domain& domain) = 0;  // name = domains/{id}
@@ -217,8 +252,32 @@ class Store {
   // claim of the oldest QUEUED job that no other transaction is claiming
   // (PostgreSQL: SELECT ... FOR UPDATE SKIP LOCKED, so concurrent claimers
   // never wait on each other and never get the same job); nullopt when
-  // there is none. Rows that do not parse on the way are marked FAILED.
+  // there is none. Rows that do not parse on the way are marked FAILED. On
+  // a shared store a RUNNING job whose lease expired counts as queued: it is
+  // interrupted and claimed in the same transaction (or, when its cancel was
+  // requested, ends CANCELLED and the search goes on).
   virtual absl::StatusOr<std::optional<ClaimedJob>> ClaimNextJob(const std::string& owner) = 0;
+  // renew (the owner's heartbeat): the lease holds for StoreOptions.lease
+  // from now. Returns whether a cancel was requested. ABORTED when the lease
+  // is no longer the job's (reclaimed by another replica, or the job ended):
+  // the run must stop writing. SQLite: only the check (its leases do not
+  // expire).
+  virtual absl::StatusOr<bool> RenewLease(int64_t id, const JobLease& lease) = 0;
+  // release (an owner that stops without ending the job, at shutdown): the
+  // lease expires now, so any replica's next ClaimNextJob resumes the job.
+  // ABORTED as RenewLease. SQLite: only the check (the next start resumes
+  // it).
+  virtual absl::Status ReleaseLease(int64_t id, const JobLease& lease) = 0;
+  // The job changes committed since the last call, by any process on the
+  // database, in commit order; waits up to `timeout` for one when there is
+  // none. Sets `*missed` when changes may have been missed meanwhile (the
+  // listening connection was lost and made again, or this is the first
+  // call): the caller must read again what it follows from the store.
+  // UNAVAILABLE while the database cannot be reached (after waiting about
+  // `timeout`); UNIMPLEMENTED on a store that is not shared(). One thread
+  // at a time.
+  virtual absl::StatusOr<std::vector<JobChange>> AwaitJobChanges(absl::Duration timeout,
+                                                                 bool* missed) = 0;
   // progress: replaces the row with `job`, appends `events` and, when given,
   // replaces the checkpoint (covering events up to `checkpoint_sequence`),
   // atomically. Returns whether a cancel was requested.
@@ -245,7 +304,7 @@ class Store {
   // interrupt: every RUNNING job goes back to QUEUED (restarts + 1) to be
   // resumed, or ends CANCELLED when its cancel was requested; rows that do
   // not parse end FAILED (data loss). Returns the ids re-queued. Only for
-  // start-up, before any job runs.
+  // start-up, before any job runs, and only on a store that is not shared().
   virtual absl::StatusOr<std::vector<int64_t>> InterruptRunningJobs() = 0;
   // cancel: a QUEUED job ends CANCELLED at once, with its event. DATA_LOSS
   // (after marking it FAILED) when its row does not parse.

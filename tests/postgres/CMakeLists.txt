@@ -33,3 +33,13 @@ target_compile_definitions(pr_postgres_service_tests PRIVATE
 add_dependencies(pr_postgres_service_tests prserver)
 gtest_discover_tests(pr_postgres_service_tests DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 180 FIXTURES_REQUIRED postgres LABELS service)
+
+add_executable(pr_replicas_tests
+  replicas_test.cc
+  ${PROJECT_SOURCE_DIR}/tests/service/test_util.cc
+)
+target_link_libraries(pr_replicas_tests PRIVATE pr_core pr_proto pr_test_support
+  pr_pg_test_cluster GTest::gtest_main GTest::gmock)
+add_dependencies(pr_replicas_tests prserver)
+gtest_discover_tests(pr_replicas_tests DISCOVERY_TIMEOUT 30
+  PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED postgres LABELS service)

@@ -58,10 +58,11 @@ pb::JobSpec SlowSpec(int trials, uint64_t seed) {
 // A prserver (one worker) on a fresh database of the cluster at `cluster`.
 class PostgresServerTest : public ::testing::Test {
  protected:
-  void Serve(const std::string& cluster) {
+  void Serve(const std::string& cluster, const std::vector<std::string>& flags = {}) {
     pg_ = PgDatabase::Create(cluster);
-    server_ = std::make_unique<ServerProcess>(
-        dir_.path() + "/server", std::vector<std::string>{"--db=" + pg_->uri(), "--workers=1"});
+    std::vector<std::string> all = {"--db=" + pg_->uri(), "--workers=1"};
+    all.insert(all.end(), flags.begin(), flags.end());
+    server_ = std::make_unique<ServerProcess>(dir_.path() + "/server", all);
     server_->Start();
     stub_ = server_->NewStub();
   }
@@ -81,7 +82,8 @@ class PostgresServiceTest : public PostgresServerTest {
  protected:
   void SetUp() override {
     PR_REQUIRE_POSTGRES(cluster);
-    Serve(cluster);
+    // A crashed server's jobs wait for its leases to expire: short ones.
+    Serve(cluster, {"--lease_seconds=1"});
   }
   void Restart() {
     ASSERT_EQ(server_->Stop(), 0);
@@ -192,13 +194,6 @@ TEST_F(PostgresServiceTest, ACancelledRunningJobEndsCancelledWithoutAPolicy) {
   EXPECT_EQ(stub_->GetPolicy(&get_context, get, &policy).error_code(), grpc::StatusCode::NOT_FOUND);
 }
 
-TEST_F(PostgresServiceTest, ASecondServerOnTheDatabaseRefusesToStartNamingTheFirst) {
-  const PrserverExit second = RunPrserver(dir_, {"--db=" + pg_->uri()});
-  EXPECT_EQ(second.exit_code(), 1) << second.stderr_text;
-  EXPECT_THAT(second.stderr_text, HasSubstr("is in use by another prserver (prserver "));
-  EXPECT_THAT(second.stderr_text, HasSubstr(":" + std::to_string(server_->pid()) + ","));
-}
-
 TEST_F(PostgresServiceTest, AServerThatCannotUseItsDatabaseSaysWhyAndExits) {
   const PrserverExit unreachable =
       RunPrserver(dir_, {"--db=postgresql://prtest@127.0.0.1:1/nowhere"});
@@ -211,7 +206,7 @@ TEST_F(PostgresServiceTest, AServerThatCannotUseItsDatabaseSaysWhyAndExits) {
   newer->Exec("INSERT INTO schema_version VALUES(99)");
   const PrserverExit wrong = RunPrserver(dir_, {"--db=" + newer->uri()});
   EXPECT_EQ(wrong.exit_code(), 1) << wrong.stderr_text;
-  EXPECT_THAT(wrong.stderr_text, HasSubstr("has schema version 99; this prserver knows up to 1. "
+  EXPECT_THAT(wrong.stderr_text, HasSubstr("has schema version 99; this prserver knows up to 2. "
                                            "Upgrade prserver."));
 
   const PrserverExit password =

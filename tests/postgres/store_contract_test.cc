@@ -667,17 +667,51 @@ TEST_P(StoreContractTest, EverythingSurvivesAReopen) {
   EXPECT_EQ(Insert(), id + 1);  // Ids go on; none is reused.
 }
 
-TEST_P(StoreContractTest, ASecondServerOnTheSameDatabaseIsRefused) {
+TEST_P(StoreContractTest, ASecondServerIsRefusedBySqliteAndSharesPostgres) {
   auto second = Store::Open(db_);
+  if (postgres()) {
+    // Replicas: both open, and each sees the other's writes.
+    ASSERT_TRUE(second.ok()) << second.status();
+    EXPECT_TRUE(store_->shared());
+    const int64_t id = Insert();
+    EXPECT_EQ((*second)->GetJob(id)->state(), pb::JOB_STATE_QUEUED);
+    return;
+  }
+  EXPECT_FALSE(store_->shared());
   ASSERT_FALSE(second.ok());
   EXPECT_EQ(second.status().code(), absl::StatusCode::kFailedPrecondition) << second.status();
   EXPECT_THAT(std::string(second.status().message()), HasSubstr("in use by another prserver"));
-  if (postgres()) {
-    // Named by the first's application_name, "prserver host:pid".
-    EXPECT_THAT(std::string(second.status().message()), HasSubstr(":" + std::to_string(getpid())));
-  }
   store_.reset();  // Released with the store.
   EXPECT_TRUE(Store::Open(db_).ok());
+}
+
+TEST_P(StoreContractTest, OnlyTheOwnerRenewsOrReleasesALeaseAndHearsOfACancel) {
+  const int64_t id = Insert();
+  auto run = store_->ClaimJob(id, "a");
+  ASSERT_TRUE(run.ok()) << run.status();
+  auto renewed = store_->RenewLease(id, run->lease);
+  ASSERT_TRUE(renewed.ok()) << renewed.status();
+  EXPECT_FALSE(*renewed);
+  ASSERT_TRUE(store_->RequestCancel(id).ok());
+  EXPECT_TRUE(*store_->RenewLease(id, run->lease));  // A cancel was requested.
+  EXPECT_TRUE(absl::IsAborted(store_->RenewLease(id, {"b", run->lease.generation}).status()));
+  EXPECT_TRUE(absl::IsAborted(store_->RenewLease(id, {"a", run->lease.generation + 1}).status()));
+  EXPECT_TRUE(absl::IsAborted(store_->ReleaseLease(id, {"b", run->lease.generation})));
+  EXPECT_TRUE(store_->ReleaseLease(id, run->lease).ok());
+  EXPECT_TRUE(absl::IsNotFound(store_->RenewLease(99, run->lease).status()));
+  if (!postgres()) {
+    // One server's leases do not expire: no one else can claim the job.
+    auto next = store_->ClaimNextJob("b");
+    ASSERT_TRUE(next.ok());
+    EXPECT_FALSE(next->has_value());
+    EXPECT_TRUE(absl::IsUnimplemented(store_->AwaitJobChanges(absl::ZeroDuration(), nullptr).status()));
+  }
+  pb::Job cancelled = Ended(*run, pb::JOB_STATE_CANCELLED);
+  pb::JobEvent end = StateEvent(pb::JOB_STATE_CANCELLED, "");
+  end.set_sequence(3);
+  ASSERT_TRUE(store_->FinishJob(cancelled, run->lease, {end}).ok());
+  // The job ended: its run is stale.
+  EXPECT_TRUE(absl::IsAborted(store_->RenewLease(id, run->lease).status()));
 }
 
 TEST_P(StoreContractTest, ASchemaNewerThanTheBinaryIsRefused) {
@@ -688,6 +722,146 @@ TEST_P(StoreContractTest, ASchemaNewerThanTheBinaryIsRefused) {
   EXPECT_EQ(opened.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_THAT(std::string(opened.status().message()), HasSubstr("has schema version 99"));
   EXPECT_THAT(std::string(opened.status().message()), HasSubstr("Upgrade prserver"));
+}
+
+// --- Replicas (PostgreSQL) ---
+
+// Two stores on one database, as two replicas have; the second one's
+// leases last `lease`.
+class ReplicaStoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    PR_REQUIRE_POSTGRES(cluster);
+    pg_ = PgDatabase::Create(cluster);
+  }
+  std::unique_ptr<Store> OpenReplica(absl::Duration lease) {
+    StoreOptions options;
+    options.lease = lease;
+    auto store = Store::Open(pg_->uri(), options);
+    EXPECT_TRUE(store.ok()) << store.status();
+    return store.ok() ? *std::move(store) : nullptr;
+  }
+  static int64_t Submit(Store& store) {
+    Store::NewJob job;
+    job.job.set_state(pb::JOB_STATE_QUEUED);
+    job.job.mutable_spec()->set_domain("domains/office");
+    job.job.mutable_spec()->set_skip_library(true);
+    job.first_event = StateEvent(pb::JOB_STATE_QUEUED, "submitted");
+    job.first_event.set_sequence(1);
+    bool existed = false;
+    auto inserted = store.InsertJob(std::move(job), &existed);
+    EXPECT_TRUE(inserted.ok()) << inserted.status();
+    return inserted.ok() ? std::stoll(inserted->name().substr(5)) : 0;
+  }
+  static pb::JobEvent Event(int64_t sequence) {
+    pb::JobEvent e = StateEvent(pb::JOB_STATE_RUNNING, "progress");
+    e.set_sequence(sequence);
+    return e;
+  }
+  static pb::Job Ended(pb::Job job, pb::JobState state) {
+    job.set_state(state);
+    return job;
+  }
+
+  std::unique_ptr<PgDatabase> pg_;
+};
+
+TEST_F(ReplicaStoreTest, AnExpiredLeaseIsReclaimedFromItsCheckpointAndTheStaleOwnerCannotWrite) {
+  // Replica a's leases expire at once; b's hold for an hour.
+  auto a = OpenReplica(absl::ZeroDuration());
+  auto b = OpenReplica(absl::Hours(1));
+  ASSERT_TRUE(a && b);
+  const int64_t id = Submit(*a);
+  auto first = a->ClaimJob(id, "a");
+  ASSERT_TRUE(first.ok()) << first.status();
+  const std::string checkpoint = "checkpoint at 3";
+  ASSERT_TRUE(a->RecordProgress(first->job, first->lease, {Event(3)}, &checkpoint, 3).ok());
+
+  auto taken = b->ClaimNextJob("b");
+  ASSERT_TRUE(taken.ok()) << taken.status();
+  ASSERT_TRUE(taken->has_value()) << "the expired lease was not reclaimed";
+  EXPECT_EQ((*taken)->lease.owner, "b");
+  EXPECT_EQ((*taken)->lease.generation, first->lease.generation + 1);
+  EXPECT_EQ((*taken)->job.restarts(), 1);
+  EXPECT_EQ((*taken)->last_sequence, 3);
+  EXPECT_EQ((*taken)->checkpoint, checkpoint);
+
+  // The stale owner can write nothing, renew nothing.
+  EXPECT_TRUE(absl::IsAborted(a->RecordProgress(first->job, first->lease, {Event(4)}).status()));
+  EXPECT_TRUE(absl::IsAborted(a->RenewLease(id, first->lease).status()));
+  EXPECT_TRUE(absl::IsAborted(
+      a->FinishJob(Ended(first->job, pb::JOB_STATE_SUCCEEDED), first->lease, {})));
+  EXPECT_EQ(*b->LastSequence(id), 3);
+
+  // b's lease holds: a finds nothing to claim until b releases it.
+  auto none = a->ClaimNextJob("a");
+  ASSERT_TRUE(none.ok());
+  EXPECT_FALSE(none->has_value());
+  ASSERT_TRUE(b->ReleaseLease(id, (*taken)->lease).ok());
+  auto again = a->ClaimNextJob("a");
+  ASSERT_TRUE(again.ok() && again->has_value());
+  EXPECT_EQ((*again)->job.restarts(), 2);
+  EXPECT_TRUE(absl::IsAborted(b->RenewLease(id, (*taken)->lease).status()));
+}
+
+TEST_F(ReplicaStoreTest, AnExpiredJobWhoseCancelWasRequestedEndsCancelledInsteadOfResuming) {
+  auto a = OpenReplica(absl::ZeroDuration());
+  ASSERT_TRUE(a);
+  const int64_t cancelled = Submit(*a);
+  const int64_t next = Submit(*a);
+  auto run = a->ClaimJob(cancelled, "a");
+  ASSERT_TRUE(run.ok());
+  ASSERT_TRUE(a->RequestCancel(cancelled).ok());
+  auto taken = a->ClaimNextJob("b");
+  ASSERT_TRUE(taken.ok() && taken->has_value());
+  EXPECT_EQ((*taken)->job.name(), JobName(next));
+  const pb::Job ended = *a->GetJob(cancelled);
+  EXPECT_EQ(ended.state(), pb::JOB_STATE_CANCELLED);
+  auto events = a->ReadEvents(cancelled, 0, 10);
+  ASSERT_TRUE(events.ok());
+  ASSERT_EQ(events->size(), 3u);
+  EXPECT_EQ(events->back().state_change().state(), pb::JOB_STATE_CANCELLED);
+}
+
+TEST_F(ReplicaStoreTest, EveryReplicaHearsOfEveryCommittedChangeInOrder) {
+  auto a = OpenReplica(absl::Hours(1));
+  auto b = OpenReplica(absl::Hours(1));
+  ASSERT_TRUE(a && b);
+  bool missed = false;
+  ASSERT_TRUE(b->AwaitJobChanges(absl::ZeroDuration(), &missed).ok());
+  EXPECT_TRUE(missed) << "the first call cannot know what came before it";
+  const int64_t id = Submit(*a);
+  auto run = a->ClaimJob(id, "a");
+  ASSERT_TRUE(run.ok());
+  ASSERT_TRUE(a->RecordProgress(run->job, run->lease, {Event(3), Event(4)}).ok());
+  ASSERT_TRUE(a->RequestCancel(id).ok());
+  pb::JobEvent end = StateEvent(pb::JOB_STATE_CANCELLED, "");
+  end.set_sequence(5);
+  ASSERT_TRUE(a->FinishJob(Ended(run->job, pb::JOB_STATE_CANCELLED), run->lease, {end}).ok());
+
+  std::vector<JobChange> heard;
+  const absl::Time deadline = absl::Now() + absl::Seconds(10);
+  while (heard.size() < 5 && absl::Now() < deadline) {
+    auto changes = b->AwaitJobChanges(absl::Seconds(1), &missed);
+    ASSERT_TRUE(changes.ok()) << changes.status();
+    EXPECT_FALSE(missed);
+    heard.insert(heard.end(), changes->begin(), changes->end());
+  }
+  ASSERT_EQ(heard.size(), 5u);
+  const std::vector<std::pair<pb::JobState, int64_t>> expected = {
+      {pb::JOB_STATE_QUEUED, 1},  {pb::JOB_STATE_RUNNING, 2},  {pb::JOB_STATE_RUNNING, 4},
+      {pb::JOB_STATE_RUNNING, 4}, {pb::JOB_STATE_CANCELLED, 5}};
+  for (size_t i = 0; i < heard.size(); ++i) {
+    EXPECT_EQ(heard[i].job_id, id);
+    EXPECT_EQ(heard[i].state, expected[i].first) << i;
+    EXPECT_EQ(heard[i].last_sequence, expected[i].second) << i;
+    EXPECT_EQ(heard[i].owner, i == 0 ? "" : "a") << i;
+    EXPECT_EQ(heard[i].cancel_requested, i >= 3) << i;
+  }
+  // A changeless wait ends empty after its timeout.
+  auto quiet = b->AwaitJobChanges(absl::Milliseconds(50), &missed);
+  ASSERT_TRUE(quiet.ok());
+  EXPECT_TRUE(quiet->empty());
 }
 
 // --- PostgreSQL only ---
@@ -745,7 +919,7 @@ TEST_F(PostgresStoreTest, TheStoreReconnectsWhenItsSessionsAreKilled) {
   EXPECT_EQ(pg_->Query("SELECT COUNT(*) FROM (SELECT pg_terminate_backend(pid) FROM "
                        "pg_stat_activity WHERE datname = current_database() AND pid <> "
                        "pg_backend_pid()) AS killed"),
-            "2");  // The lock's session and the pool's one.
+            "1");  // The pool's one.
   EXPECT_TRUE((*store)->CreateDomain(SmallDomain("after")).ok());
   EXPECT_TRUE((*store)->GetDomain("before").ok());
   EXPECT_EQ(pg_->Query("SELECT version FROM schema_version"),

@@ -294,13 +294,13 @@ TEST(JobLifecycleTest, TheTableAllowsOnlyItsTransitions) {
                               pb::JOB_STATE_QUEUED, "jobs/1")
                   .ok());
   EXPECT_EQ(FromStatesSql(JobTransition::kDataLoss), "(1, 2)");
-  for (int t = 0; t <= static_cast<int>(JobTransition::kDataLoss); ++t) {
+  for (int t = 0; t <= static_cast<int>(JobTransition::kReleaseLease); ++t) {
     EXPECT_EQ(static_cast<int>(RuleOf(static_cast<JobTransition>(t)).transition), t)
         << "the table is in JobTransition's order";
   }
   for (pb::JobState terminal :
        {pb::JOB_STATE_SUCCEEDED, pb::JOB_STATE_FAILED, pb::JOB_STATE_CANCELLED}) {
-    for (int t = 0; t <= static_cast<int>(JobTransition::kDataLoss); ++t) {
+    for (int t = 0; t <= static_cast<int>(JobTransition::kReleaseLease); ++t) {
       for (int to = 1; to <= 5; ++to) {
         EXPECT_FALSE(CheckTransition(static_cast<JobTransition>(t), terminal,
                                      static_cast<pb::JobState>(to), "jobs/1")
