@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <map>
 #include <optional>
@@ -592,9 +593,14 @@ PostgresStore::~PostgresStore() {
 absl::StatusOr<std::unique_ptr<pqxx::connection>> PostgresStore::Connect() {
   try {
     auto conn = std::make_unique<pqxx::connection>(uri_.conninfo);
-    if (options_.synchronous_commit) {
-      pqxx::nontransaction(*conn).exec0("SET synchronous_commit = on");
-    }
+    pqxx::nontransaction session(*conn);
+    if (options_.synchronous_commit) session.exec0("SET synchronous_commit = on");
+    // A replica frozen (or cut off) in the middle of a transaction would
+    // hold the job's row lock, and so the job, however long: PostgreSQL
+    // ends such a session once it has idled a lease inside a transaction.
+    // This server's transactions never wait on anything but the database.
+    session.exec0(absl::StrCat("SET idle_in_transaction_session_timeout = ",
+                               std::max<int64_t>(1000, std::llround(lease_seconds_ * 1000))));
     return conn;
   } catch (const std::exception& e) {
     return absl::UnavailableError(

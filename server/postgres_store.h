@@ -38,7 +38,11 @@
 // pg_notify on the channel prserver_job_changes (NOTIFY is scoped to the
 // database) whose payload is "id state cancel_requested last_sequence
 // owner", delivered at COMMIT in commit order; AwaitJobChanges LISTENs on a
-// session of its own, outside the pool, made again when it breaks.
+// session of its own, outside the pool, made again when it breaks. A session
+// idle inside a transaction for a lease (at least 1 s) is ended by
+// PostgreSQL (idle_in_transaction_session_timeout), so that a replica frozen
+// mid-transaction cannot keep a job's row lock, and so the job, past its
+// lease.
 //
 // Schema: table schema_version (one row), migrated up to
 // kPostgresSchemaVersion at Open, each migration one transaction. A database

@@ -5,6 +5,8 @@
 // uninterrupted run learns; a watcher on one replica follows a job running
 // on another, every event, across the kill; a cancel sent to a third
 // replica stops a job running on another.
+#include <signal.h>
+
 #include <atomic>
 #include <map>
 #include <memory>
@@ -197,6 +199,41 @@ TEST_F(ReplicasTest, AKilledReplicasJobIsResumedElsewhereAndLearnsWhatAnUninterr
   EXPECT_EQ(learned, PolicyValues(*single_stub, "policies/twin"));
   EXPECT_EQ(done.result().test_gain(), twin_done.result().test_gain());
   EXPECT_EQ(done.result().average_gain(), twin_done.result().average_gain());
+}
+
+TEST_F(ReplicasTest, AReplicaPausedPastItsLeaseLosesTheJobAndWritesNothingWhenItWakes) {
+  ImportOfficeLibrary(*stubs_[0]);
+  constexpr int kTrials = 4000;
+  const pb::Job job = Submit(*stubs_[0], SlowSpec(kTrials, 51, "paused"));
+  const int runner = AwaitRunning(job.name(), 300);
+  ASSERT_GE(runner, 0);
+  const int other = (runner + 1) % kReplicas;
+  // Frozen (SIGSTOP) for longer than its lease: another replica takes the
+  // job over, and the frozen one, woken, finds its lease gone.
+  ASSERT_EQ(kill(replicas_[runner]->pid(), SIGSTOP), 0);
+  const absl::Time deadline = absl::Now() + absl::Seconds(20);
+  while (Runner(job.name()) == runner && absl::Now() < deadline) {
+    absl::SleepFor(absl::Milliseconds(20));
+  }
+  const int taker = Runner(job.name());
+  ASSERT_EQ(kill(replicas_[runner]->pid(), SIGCONT), 0);
+  ASSERT_NE(taker, runner) << "no replica reclaimed the job of the frozen one";
+  const pb::Job done = WaitForState(*stubs_[other], job.name(), pb::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(done.restarts(), 1);
+  const WatchResult all = Watch(*stubs_[runner], job.name());
+  ASSERT_TRUE(all.status.ok()) << all.status.error_message();
+  ExpectGapless(all.events);
+  std::set<int> trials;
+  for (const auto& e : all.events) {
+    if (e.has_trial()) EXPECT_TRUE(trials.insert(e.trial().trial()).second) << e.trial().trial();
+  }
+  EXPECT_EQ(static_cast<int>(trials.size()), kTrials);
+  // The woken replica said that its run stopped, and stays up.
+  const std::string log = replicas_[runner]->LogTail(20000);
+  EXPECT_THAT(log, ::testing::AnyOf(::testing::HasSubstr(job.name() + ": lost its lease"),
+                                    ::testing::HasSubstr(job.name() + ": stale run stops")))
+      << log;
+  EXPECT_FALSE(replicas_[runner]->EndedByItself().has_value());
 }
 
 TEST_F(ReplicasTest, ACancelSentToAThirdReplicaStopsAJobRunningOnAnother) {
