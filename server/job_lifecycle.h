@@ -75,8 +75,8 @@ enum class JobTransition {
 };
 
 enum class JobActor {
-  kApi,       // An RPC handler: SubmitTask, CancelJob.
-  kOwner,     // The worker holding the run's lease.
+  kApi,    // An RPC handler: SubmitTask, CancelJob.
+  kOwner,  // The worker holding the run's lease.
   // Start-up, before RPCs are served; a reader meeting a bad row; a replica
   // finding a job's lease expired.
   kRecovery,

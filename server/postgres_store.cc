@@ -390,8 +390,8 @@ absl::Status MarkDamaged(Tx& tx, int64_t id, const JobRow& row) {
 // claim: `id` QUEUED -> RUNNING for `owner`, under a lease that expires
 // `lease_seconds` from now. A row that does not parse is marked FAILED
 // instead (`*damaged`).
-absl::Status ClaimInTransaction(Tx& tx, int64_t id, const std::string& owner,
-                                double lease_seconds, Store::ClaimedJob* claimed, bool* damaged) {
+absl::Status ClaimInTransaction(Tx& tx, int64_t id, const std::string& owner, double lease_seconds,
+                                Store::ClaimedJob* claimed, bool* damaged) {
   auto row = ReadJobRow(tx, id);
   if (!row.ok()) return row.status();
   if (auto g = Guard(JobTransition::kClaim, *row, pb::JOB_STATE_RUNNING, JobName(id)); !g.ok())
@@ -1296,8 +1296,8 @@ absl::StatusOr<std::vector<JobChange>> PostgresStore::AwaitJobChanges(absl::Dura
       receiver_.reset();
       listen_conn_.reset();
       absl::SleepFor(timeout);
-      return absl::UnavailableError(absl::StrCat("cannot LISTEN on PostgreSQL at ", uri_.display,
-                                                 ": ", Trimmed(e.what())));
+      return absl::UnavailableError(
+          absl::StrCat("cannot LISTEN on PostgreSQL at ", uri_.display, ": ", Trimmed(e.what())));
     }
     *missed = true;
   }

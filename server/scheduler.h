@@ -98,7 +98,7 @@ class Scheduler {
   // A job running here.
   struct Running {
     std::shared_ptr<JobControl> control;
-    JobLease lease;  // Empty until claimed.
+    JobLease lease;      // Empty until claimed.
     absl::Time renewed;  // When the lease was last taken or renewed.
   };
 

@@ -73,8 +73,7 @@ class ReplicasTest : public ::testing::Test {
     for (int i = 0; i < kReplicas; ++i) {
       PrserverOptions options;
       options.db_path = dir_.path() + "/replica" + std::to_string(i);
-      options.flags = {"--db=" + pg_->uri(), "--workers=1", kLeaseFlag,
-                       "--checkpoint_trials=500"};
+      options.flags = {"--db=" + pg_->uri(), "--workers=1", kLeaseFlag, "--checkpoint_trials=500"};
       options.log_to_file = true;
       replicas_.push_back(std::make_unique<PrserverProcess>(options));
       const absl::Status started = replicas_.back()->Start();

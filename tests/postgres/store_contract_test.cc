@@ -704,7 +704,8 @@ TEST_P(StoreContractTest, OnlyTheOwnerRenewsOrReleasesALeaseAndHearsOfACancel) {
     auto next = store_->ClaimNextJob("b");
     ASSERT_TRUE(next.ok());
     EXPECT_FALSE(next->has_value());
-    EXPECT_TRUE(absl::IsUnimplemented(store_->AwaitJobChanges(absl::ZeroDuration(), nullptr).status()));
+    EXPECT_TRUE(
+        absl::IsUnimplemented(store_->AwaitJobChanges(absl::ZeroDuration(), nullptr).status()));
   }
   pb::Job cancelled = Ended(*run, pb::JOB_STATE_CANCELLED);
   pb::JobEvent end = StateEvent(pb::JOB_STATE_CANCELLED, "");
@@ -789,8 +790,8 @@ TEST_F(ReplicaStoreTest, AnExpiredLeaseIsReclaimedFromItsCheckpointAndTheStaleOw
   // The stale owner can write nothing, renew nothing.
   EXPECT_TRUE(absl::IsAborted(a->RecordProgress(first->job, first->lease, {Event(4)}).status()));
   EXPECT_TRUE(absl::IsAborted(a->RenewLease(id, first->lease).status()));
-  EXPECT_TRUE(absl::IsAborted(
-      a->FinishJob(Ended(first->job, pb::JOB_STATE_SUCCEEDED), first->lease, {})));
+  EXPECT_TRUE(
+      absl::IsAborted(a->FinishJob(Ended(first->job, pb::JOB_STATE_SUCCEEDED), first->lease, {})));
   EXPECT_EQ(*b->LastSequence(id), 3);
 
   // b's lease holds: a finds nothing to claim until b releases it.
@@ -848,9 +849,11 @@ TEST_F(ReplicaStoreTest, EveryReplicaHearsOfEveryCommittedChangeInOrder) {
     heard.insert(heard.end(), changes->begin(), changes->end());
   }
   ASSERT_EQ(heard.size(), 5u);
-  const std::vector<std::pair<pb::JobState, int64_t>> expected = {
-      {pb::JOB_STATE_QUEUED, 1},  {pb::JOB_STATE_RUNNING, 2},  {pb::JOB_STATE_RUNNING, 4},
-      {pb::JOB_STATE_RUNNING, 4}, {pb::JOB_STATE_CANCELLED, 5}};
+  const std::vector<std::pair<pb::JobState, int64_t>> expected = {{pb::JOB_STATE_QUEUED, 1},
+                                                                  {pb::JOB_STATE_RUNNING, 2},
+                                                                  {pb::JOB_STATE_RUNNING, 4},
+                                                                  {pb::JOB_STATE_RUNNING, 4},
+                                                                  {pb::JOB_STATE_CANCELLED, 5}};
   for (size_t i = 0; i < heard.size(); ++i) {
     EXPECT_EQ(heard[i].job_id, id);
     EXPECT_EQ(heard[i].state, expected[i].first) << i;
