@@ -46,6 +46,11 @@ struct JobControl {
   // The lease could not be renewed (scheduler.h): another replica may own
   // the job by now, so the run stops at its next trial without writing.
   std::atomic<bool> lease_lost{false};
+  // Set by the runner before it stores the job's end: from then on the job
+  // no longer takes a place in the queue, so a client that has seen it end
+  // can submit at once into a full queue (the worker still holds the job
+  // until the store's write returns).
+  std::atomic<bool> ending{false};
 };
 
 struct RunnerOptions {
