@@ -49,6 +49,7 @@ add_library(pr_server
   service.cc
   sqlite.cc
   sqlite_store.cc
+  wal_checkpointer.cc
   store.cc
   store_rows.cc
   thread_priority.cc

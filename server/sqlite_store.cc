@@ -276,6 +276,7 @@ SqliteStore::~SqliteStore() {
     absl::MutexLock lock(&read_mu_);
     readers_.clear();
   }
+  checkpointer_.reset();
   close(lock_fd_);
 }
 
@@ -292,6 +293,9 @@ absl::StatusOr<std::unique_ptr<Store>> SqliteStore::Open(const std::string& path
       std::unique_ptr<SqliteStore>(new SqliteStore(path, options, *lock_fd, *std::move(writer)));
   {
     absl::MutexLock lock(&store->write_mu_);
+    auto checkpointer = WalCheckpointer::Start(path, *store->writer_, options.sqlite);
+    if (!checkpointer.ok()) return checkpointer.status();
+    store->checkpointer_ = *std::move(checkpointer);
     if (auto s = store->Migrate(); !s.ok()) return s;
   }
   if (auto s = store->EnsureOfficeDomain(); !s.ok()) return s;

@@ -28,6 +28,7 @@
 #include "absl/synchronization/mutex.h"
 #include "server/sqlite.h"
 #include "server/store.h"
+#include "server/wal_checkpointer.h"
 
 namespace policy_reuse::server {
 
@@ -97,6 +98,9 @@ class SqliteStore final : public Store {
   absl::Mutex read_mu_;
   std::vector<std::unique_ptr<Connection>> readers_ ABSL_GUARDED_BY(read_mu_);
   int open_readers_ ABSL_GUARDED_BY(read_mu_) = 0;  // Idle in readers_ or in use.
+  // Checkpoints the log off the writer's thread; destroyed after writer_,
+  // whose commits call it.
+  std::unique_ptr<WalCheckpointer> checkpointer_;
 };
 
 }  // namespace policy_reuse::server

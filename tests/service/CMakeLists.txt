@@ -38,6 +38,7 @@ add_executable(pr_server_unit_tests
   names_test.cc
   server_process.cc
   store_lifecycle_test.cc
+  wal_checkpointer_test.cc
   store_options_test.cc
 )
 target_link_libraries(pr_server_unit_tests PRIVATE pr_server pr_test_support PkgConfig::SQLITE3

@@ -69,8 +69,8 @@ TEST(StoreReadersTest, ReaderPoolIsBounded) {
   }
   for (auto& t : threads) t.join();
   EXPECT_EQ(failures.load(), 0);
-  // The lock, the writer and the readers.
-  EXPECT_LE(OpenDescriptorsOn(path), 2 + options.max_readers);
+  // The lock, the writer, the log's checkpointer and the readers.
+  EXPECT_LE(OpenDescriptorsOn(path), 3 + options.max_readers);
 }
 
 }  // namespace

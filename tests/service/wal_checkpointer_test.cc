@@ -1,0 +1,65 @@
+// The log checkpointer on a real SQLite file: commits leave the
+// checkpointing to its thread, and the log is copied back and rewound.
+#include "server/wal_checkpointer.h"
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "absl/time/clock.h"
+#include "gtest/gtest.h"
+#include "server/sqlite.h"
+#include "tests/support/temp_dir.h"
+
+namespace policy_reuse::server {
+namespace {
+
+// Waits up to 10 s for `checkpointer` to have run more than `after` times.
+bool CheckpointedSince(const WalCheckpointer& checkpointer, int64_t after) {
+  const absl::Time deadline = absl::Now() + absl::Seconds(10);
+  while (checkpointer.checkpoints() <= after && absl::Now() < deadline) {
+    absl::SleepFor(absl::Milliseconds(5));
+  }
+  return checkpointer.checkpoints() > after;
+}
+
+TEST(WalCheckpointerTest, CopiesTheLogBackAndKeepsItBounded) {
+  testing::TempDir dir;
+  const std::string path = dir.path() + "/wal.db";
+  auto writer = Connection::Open(path);
+  ASSERT_TRUE(writer.ok()) << writer.status();
+  auto checkpointer = WalCheckpointer::Start(path, **writer, {}, /*pages=*/256);
+  ASSERT_TRUE(checkpointer.ok()) << checkpointer.status();
+  ASSERT_TRUE((*writer)->Exec("CREATE TABLE t(id INTEGER PRIMARY KEY, data BLOB)").ok());
+  const std::string blob(4000, 'x');
+  constexpr int kRounds = 8;  // Of 2 MB each, 16 MB in all.
+  for (int round = 0; round < kRounds; ++round) {
+    const int64_t before = (*checkpointer)->checkpoints();
+    for (int i = 0; i < 5; ++i) {
+      ASSERT_TRUE((*writer)->Exec("BEGIN IMMEDIATE").ok());
+      for (int row = 0; row < 100; ++row) {
+        auto insert = (*writer)->Prepare("INSERT INTO t(data) VALUES(?)");
+        ASSERT_TRUE(insert.ok()) << insert.status();
+        ASSERT_TRUE(insert->BindBlob(1, blob).Run().ok());
+      }
+      ASSERT_TRUE((*writer)->Exec("COMMIT").ok());
+    }
+    // 500 pages and more: past the threshold, so the thread checkpoints.
+    ASSERT_TRUE(CheckpointedSince(**checkpointer, before)) << "round " << round;
+  }
+  // The rows reached the database file, and the log was rewound rather
+  // than holding all 16 MB.
+  EXPECT_GE(std::filesystem::file_size(path), 14u << 20);
+  EXPECT_LT(std::filesystem::file_size(path + "-wal"), 8u << 20);
+  writer->reset();
+  checkpointer->reset();
+  auto reader = Connection::Open(path);
+  ASSERT_TRUE(reader.ok());
+  auto count = (*reader)->Prepare("SELECT count(*) FROM t");
+  ASSERT_TRUE(count.ok());
+  ASSERT_TRUE(*count->Step());
+  EXPECT_EQ(count->ColumnInt(0), kRounds * 500);
+}
+
+}  // namespace
+}  // namespace policy_reuse::server
