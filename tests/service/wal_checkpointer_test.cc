@@ -47,9 +47,9 @@ TEST(WalCheckpointerTest, CopiesTheLogBackAndKeepsItBounded) {
     // 500 pages and more: past the threshold, so the thread checkpoints.
     ASSERT_TRUE(CheckpointedSince(**checkpointer, before)) << "round " << round;
   }
-  // The rows reached the database file, and the log was rewound rather
-  // than holding all 16 MB.
-  EXPECT_GE(std::filesystem::file_size(path), 14u << 20);
+  // The rows reached the database file (all but what the latest commits
+  // left in the log), and the log was rewound rather than holding all 16 MB.
+  EXPECT_GE(std::filesystem::file_size(path), 10u << 20);
   EXPECT_LT(std::filesystem::file_size(path + "-wal"), 8u << 20);
   writer->reset();
   checkpointer->reset();
