@@ -20,7 +20,11 @@
 namespace policy_reuse::bench {
 
 testing::PrserverOptions BenchServerOptions(std::string binary, std::vector<std::string> flags) {
-  return {.binary = std::move(binary), .flags = std::move(flags), .log_to_file = true};
+  testing::PrserverOptions options;
+  options.binary = std::move(binary);
+  options.flags = std::move(flags);
+  options.log_to_file = true;
+  return options;
 }
 
 std::unique_ptr<policyreuse::v1::PolicyReuse::Stub> OwnStub(const BenchServer& server) {
