@@ -1136,9 +1136,8 @@ int ScenarioIdle(const Config& config) {
   }
   const double all_ended_ms = (WallNow() - cancelled_at) * 1000;
   Table table({"watchers open", "server threads before / with them",
-               "server CPU s in 5 s (all / "
-               "less the busy worker)",
-               "all heard the cancel after ms", "ended OK", "peak RSS MB"});
+               "server CPU s in 5 s (all / less the busy worker)", "all heard the cancel after ms",
+               "ended OK", "peak RSS MB"});
   table.AddRow({Count(opened), absl::StrCat(threads_before, " / ", threads_after),
                 absl::StrCat(Fixed(idle.server, 2), " / ", Fixed(idle.server - worker_cpu, 2)),
                 Fixed(all_ended_ms, 0), Count(ended_ok),
