@@ -46,9 +46,11 @@ add_library(pr_server
   reflection_service.cc
   postgres_store.cc
   scheduler.cc
+  scheduler_replicas.cc
   service.cc
   sqlite.cc
   sqlite_store.cc
+  wal_checkpointer.cc
   store.cc
   store_copy.cc
   store_rows.cc

@@ -28,6 +28,7 @@
 #include "absl/synchronization/mutex.h"
 #include "server/sqlite.h"
 #include "server/store.h"
+#include "server/wal_checkpointer.h"
 
 namespace policy_reuse::server {
 
@@ -43,6 +44,7 @@ class SqliteStore final : public Store {
   using Store::FinishJob;
   using Store::RecordProgress;
 
+  bool shared() const override { return false; }
   absl::Status CreateDomain(const pb::Domain& domain) override;
   absl::StatusOr<pb::Domain> GetDomain(const std::string& id) override;
   absl::StatusOr<Page<pb::Domain>> ListDomains(int page_size, const std::string& after) override;
@@ -68,6 +70,10 @@ class SqliteStore final : public Store {
                                       int64_t checkpoint_sequence) override;
   absl::Status FinishJob(const pb::Job& job, const JobLease& lease, const EventBatch& events,
                          const pb::Policy* policy, const std::string* q_binary) override;
+  absl::StatusOr<bool> RenewLease(int64_t id, const JobLease& lease) override;
+  absl::Status ReleaseLease(int64_t id, const JobLease& lease) override;
+  absl::StatusOr<std::vector<JobChange>> AwaitJobChanges(absl::Duration timeout,
+                                                         bool* missed) override;
   absl::StatusOr<std::vector<int64_t>> InterruptRunningJobs() override;
   absl::StatusOr<pb::Job> CancelQueuedJob(int64_t id) override;
   absl::Status RequestCancel(int64_t id) override;
@@ -100,6 +106,9 @@ class SqliteStore final : public Store {
   absl::Mutex read_mu_;
   std::vector<std::unique_ptr<Connection>> readers_ ABSL_GUARDED_BY(read_mu_);
   int open_readers_ ABSL_GUARDED_BY(read_mu_) = 0;  // Idle in readers_ or in use.
+  // Checkpoints the log off the writer's thread; destroyed after writer_,
+  // whose commits call it.
+  std::unique_ptr<WalCheckpointer> checkpointer_;
 };
 
 }  // namespace policy_reuse::server

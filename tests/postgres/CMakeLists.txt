@@ -34,6 +34,16 @@ add_dependencies(pr_postgres_service_tests prserver)
 gtest_discover_tests(pr_postgres_service_tests DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 180 FIXTURES_REQUIRED postgres LABELS service)
 
+add_executable(pr_replicas_tests
+  replicas_test.cc
+  ${PROJECT_SOURCE_DIR}/tests/service/test_util.cc
+)
+target_link_libraries(pr_replicas_tests PRIVATE pr_core pr_proto pr_test_support
+  pr_pg_test_cluster GTest::gtest_main GTest::gmock)
+add_dependencies(pr_replicas_tests prserver)
+gtest_discover_tests(pr_replicas_tests DISCOVERY_TIMEOUT 30
+  PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED postgres LABELS service)
+
 # Moving a library between stores (server/store_copy.h): in process, every
 # direction between SQLite and PostgreSQL; and `prserver copy` between real
 # prserver processes' databases.
