@@ -26,8 +26,9 @@
 // disk full, a lost connection) leaves what was copied before it; a second
 // run with `merge` goes on from there, as the copied items are identical.
 //
-// Consistency: each store is opened by Store::Open, which refuses a database
-// that a prserver has open, so neither changes during the copy.
+// Consistency: no prserver may run on either database during the copy. On
+// SQLite, Store::Open enforces it (the file's flock); on PostgreSQL, where
+// replicas share a database, it cannot: stopping them is the caller's job.
 //
 // Thread safety: one call at a time per pair of stores.
 #ifndef POLICY_REUSE_SERVER_STORE_COPY_H_

@@ -13,11 +13,8 @@
 # directory keeps other users of the host out.
 #
 # The replicas serve on host ports 50051-50053 (prclient -s 127.0.0.1:50051
-# --token "$(cat secrets/prserver_token)"). Until replicas share the queue
-# (leases, see deploy/README.md), one replica holds the database and the
-# others wait as standbys: each exits saying the database is in use and is
-# restarted (Docker's back-off: up to a minute), taking over when the holder
-# stops or dies.
+# --token "$(cat secrets/prserver_token)"); they share the database's queue
+# (leases: the README's *Replicas*).
 name: policy-reuse
 
 services:

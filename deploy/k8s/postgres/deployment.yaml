@@ -3,10 +3,7 @@
 # are Kubernetes' own gRPC probes (1.24 and later) against prserver's
 # grpc.health.v1 service: liveness asks for the server (""), readiness for
 # the API, which turns NOT_SERVING as soon as a graceful stop begins.
-#
-# Until replicas share the queue (leases; see deploy/README.md), one pod
-# holds the database and the other two exit at start saying it is in use;
-# they restart (with back-off) and one takes over when the holder goes.
+# The replicas share the database's queue (leases: the README's *Replicas*).
 apiVersion: apps/v1
 kind: Deployment
 metadata:
