@@ -50,7 +50,10 @@ TEST(WalCheckpointerTest, CopiesTheLogBackAndKeepsItBounded) {
   // The rows reached the database file (all but what the latest commits
   // left in the log), and the log was rewound rather than holding all 16 MB.
   EXPECT_GE(std::filesystem::file_size(path), 10u << 20);
-  EXPECT_LT(std::filesystem::file_size(path + "-wal"), 8u << 20);
+  // (A commit at the bound finds the thread's checkpoint under way now and
+  // then, and waits for a later commit: the log may pass the bound by what
+  // is written meanwhile, here up to 9 MB.)
+  EXPECT_LT(std::filesystem::file_size(path + "-wal"), 12u << 20);
   writer->reset();
   checkpointer->reset();
   auto reader = Connection::Open(path);
