@@ -17,9 +17,12 @@
 #define POLICY_REUSE_COMMON_SIMILARITY_MATRIX_H_
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "common/environment.h"
+#include "common/exploration.h"
 #include "common/grid_map.h"
 #include "common/policy_reuse.h"
 #include "common/q_learning.h"
@@ -56,6 +59,58 @@ absl::StatusOr<SimilarityMatrix> ComputeSimilarityMatrix(const GridMap& map,
                                                          const std::vector<Task>& tasks,
                                                          const std::vector<const QTable*>& policies,
                                                          const SimilarityMatrixConfig& config);
+
+// One entry: W of pi-reuse of a policy on a task, over the runs.
+struct SimilarityCell {
+  double mean = 0;
+  double stddev = 0;
+};
+
+// The same matrix an entry at a time, for a caller that reports progress,
+// or may stop, between entries (a server's job). Entry k = i * num_tasks +
+// j has, bit for bit, the numbers ComputeSimilarityMatrix gives it, for any
+// order of calls and any config.threads.
+//
+// Thread safety: Entry is const and may be called from several threads at
+// once. Create validates as ComputeSimilarityMatrix does (same errors); the
+// policies stay borrowed and must outlive the object.
+class SimilarityMatrixRun {
+ public:
+  static absl::StatusOr<SimilarityMatrixRun> Create(const GridMap& map,
+                                                    const std::vector<Task>& tasks,
+                                                    const std::vector<const QTable*>& policies,
+                                                    const SimilarityMatrixConfig& config);
+
+  int num_policies() const { return static_cast<int>(policies_.size()); }
+  int num_tasks() const { return static_cast<int>(envs_.size()); }
+  int num_entries() const { return num_policies() * num_tasks(); }
+
+  // Entry k (row k / num_tasks, column k % num_tasks), its runs on
+  // config.threads threads.
+  SimilarityCell Entry(int k) const;
+
+ private:
+  SimilarityMatrixRun(std::vector<Environment> envs, std::vector<const QTable*> policies,
+                      StrategySpec strategy, SimilarityMatrixConfig config)
+      : envs_(std::move(envs)),
+        policies_(std::move(policies)),
+        strategy_(strategy),
+        config_(config) {}
+  friend absl::StatusOr<SimilarityMatrix> ComputeSimilarityMatrix(const GridMap&,
+                                                                  const std::vector<Task>&,
+                                                                  const std::vector<const QTable*>&,
+                                                                  const SimilarityMatrixConfig&);
+
+  // W of run `run` of entry `k`: stream k * runs + run of the seed.
+  double RunGain(int k, int run) const;
+  // Mean and sample standard deviation of w[0..runs), summed in order.
+  SimilarityCell Summarize(const double* w) const;
+
+  std::vector<Environment> envs_;
+  std::vector<const QTable*> policies_;
+  StrategySpec strategy_;
+  SimilarityMatrixConfig config_;
+};
 
 }  // namespace policy_reuse
 

@@ -83,5 +83,26 @@ TEST_F(SimilarityMatrixTest, SameSeedSameMatrixOnAnyThreadsAndErrors) {
       ComputeSimilarityMatrix(OfficeMap(), {Task{"wall", {{0, 0}}}}, policies_, config).ok());
 }
 
+TEST_F(SimilarityMatrixTest, AnEntryAtATimeGivesTheSameNumbers) {
+  SimilarityMatrixConfig config;
+  config.runs = 3;
+  config.trials = 20;
+  config.threads = 2;
+  auto whole = ComputeSimilarityMatrix(OfficeMap(), tasks_, policies_, config);
+  ASSERT_TRUE(whole.ok()) << whole.status();
+  config.threads = 1;
+  auto run = SimilarityMatrixRun::Create(OfficeMap(), tasks_, policies_, config);
+  ASSERT_TRUE(run.ok()) << run.status();
+  ASSERT_EQ(run->num_entries(), 25);
+  // In reverse order, to show that no entry depends on another.
+  for (int k = run->num_entries() - 1; k >= 0; --k) {
+    const SimilarityCell cell = run->Entry(k);
+    EXPECT_EQ(cell.mean, whole->mean[k]) << k;
+    EXPECT_EQ(cell.stddev, whole->stddev[k]) << k;
+  }
+  config.trials = 0;
+  EXPECT_FALSE(SimilarityMatrixRun::Create(OfficeMap(), tasks_, policies_, config).ok());
+}
+
 }  // namespace
 }  // namespace policy_reuse
