@@ -119,29 +119,6 @@ AxisTicks NiceTicks(double lo, double hi, int target) {
   return best;
 }
 
-std::string XmlEscape(absl::string_view text) {
-  std::string out;
-  for (const char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 std::string RenderPanelSvg(const Panel& panel) {
   const Extent extent = DataExtent(panel);
   const AxisTicks xt = NiceTicks(extent.x_lo, extent.x_hi);

@@ -14,6 +14,7 @@
 
 #include "absl/strings/string_view.h"
 #include "experiment/figure.h"
+#include "experiment/svg_xml.h"  // XmlEscape, which it uses and offers.
 
 namespace policy_reuse {
 
@@ -33,9 +34,6 @@ AxisTicks NiceTicks(double lo, double hi, int target = 5);
 
 // The panel as an SVG document, its title above the plot.
 std::string RenderPanelSvg(const Panel& panel);
-
-// `text` with the characters special to XML escaped.
-std::string XmlEscape(absl::string_view text);
 
 }  // namespace policy_reuse
 
