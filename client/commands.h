@@ -31,6 +31,8 @@ void AddJobCommands(CLI::App& app, Action& action);
 void AddPolicyCommands(CLI::App& app, Action& action);
 // domains list|get|create|delete.
 void AddDomainCommands(CLI::App& app, Action& action);
+// similarity submit|show.
+void AddSimilarityCommands(CLI::App& app, Action& action);
 
 }  // namespace prclient
 

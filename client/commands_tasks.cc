@@ -46,6 +46,7 @@ struct SubmitFlags {
   double omega_greedy_probability_step = 0;
   std::string library;  // always, never, novel; empty: the server's.
   double delta = 0;
+  std::string prior_similarity_job;  // A similarity job the prior ranks by.
 
   CLI::Option* tau_initial_opt = nullptr;
   CLI::Option* tau_step_opt = nullptr;
@@ -124,6 +125,11 @@ absl::StatusOr<pb::JobSpec> BuildSpec(const SubmitFlags& flags) {
   if (flags.library == "never") spec.set_library(pb::LIBRARY_RULE_NEVER);
   if (flags.library == "novel") spec.set_library(pb::LIBRARY_RULE_NOVEL);
   if (*flags.delta_opt) spec.mutable_library_delta()->set_value(flags.delta);
+  if (!flags.prior_similarity_job.empty()) {
+    absl::StatusOr<std::string> name = NormalizeName(kJobs, flags.prior_similarity_job);
+    if (!name.ok()) return name.status();
+    spec.set_prior_similarity_job(*name);
+  }
   return spec;
 }
 
@@ -225,6 +231,9 @@ void AddTaskCommands(CLI::App& app, Action& action) {
       ->check(CLI::IsMember({"always", "never", "novel"}));
   flags->delta_opt =
       submit->add_option("--delta", flags->delta, "--library novel: delta in [0,1] (default 0.5)");
+  submit->add_option("--prior-similarity-job", flags->prior_similarity_job,
+                     "A finished similarity job (ID or jobs/ID) whose matrix ranks a library "
+                     "larger than the budget (see prclient similarity)");
   submit->add_flag("--skip-library", flags->skip_library,
                    "Do not add the learned policy to the library");
   submit->add_option("--policy-id", flags->policy_id,

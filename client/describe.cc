@@ -13,6 +13,7 @@
 #include "client/errors.h"
 #include "client/names.h"
 #include "client/output.h"
+#include "client/similarity_view.h"
 
 namespace prclient {
 namespace {
@@ -98,6 +99,12 @@ std::string MethodName(pb::ReuseMethod method) {
 }
 
 void AddResult(Details& details, const pb::JobResult& result) {
+  if (result.has_similarity_matrix()) {
+    std::string table = FormatSimilarityTable(result.similarity_matrix());
+    if (!table.empty() && table.back() == '\n') table.pop_back();
+    details.Add("Similarity", table);
+    return;
+  }
   details.Add("Method", MethodName(result.method()));
   details.Add("Chosen policy", result.chosen_policy().empty() ? "none (learned from scratch)"
                                                               : result.chosen_policy());
@@ -155,7 +162,9 @@ void PrintJobsTable(std::ostream& out, const std::vector<pb::Job>& jobs) {
   for (const pb::Job& job : jobs) {
     table.AddRow({job.name(), StateName(job.state()), PhaseName(job.progress().phase()),
                   Progress(job.progress()), FormatGain(job.progress().average_gain()),
-                  job.spec().domain(), FormatTask(job.spec().task()),
+                  job.spec().domain(),
+                  job.spec().has_similarity() ? std::string("(similarity matrix)")
+                                              : FormatTask(job.spec().task()),
                   FormatAge(job.create_time())});
   }
   table.Print(out);
@@ -169,18 +178,29 @@ void PrintJobDetails(std::ostream& out, const pb::Job& job) {
   if (job.has_error()) details.Add("Error", ErrorText(job.error()));
   for (const std::string& warning : job.warnings()) details.Add("Warning", warning);
   details.Add("Domain", spec.domain());
-  details.Add("Goals", FormatTask(spec.task()));
-  details.Add("Method", MethodName(spec.method()));
-  details.Add("Candidates", Candidates(spec));
+  if (spec.has_similarity()) {
+    details.Add("Kind", "similarity matrix");
+    details.Add("Policies", Candidates(spec));
+    details.Add("Measure", absl::StrCat(spec.similarity().trials().value(), " trials x ",
+                                        spec.similarity().runs().value(), " runs per entry"));
+  } else {
+    details.Add("Goals", FormatTask(spec.task()));
+    details.Add("Method", MethodName(spec.method()));
+    details.Add("Candidates", Candidates(spec));
+  }
+  if (!spec.prior_similarity_job().empty()) {
+    details.Add("Prior matrix", spec.prior_similarity_job());
+  }
   if (spec.has_prior()) details.Add("Prior", spec.prior().summary());
-  details.Add("Trials", Trials(spec));
+  if (!spec.has_similarity()) details.Add("Trials", Trials(spec));
   details.Add("Parameters", Parameters(spec));
   details.Add("Seed", spec.has_seed() ? absl::StrCat(spec.seed().value()) : "chosen by the server");
-  details.Add("Library", spec.skip_library()
-                             ? std::string("learned policy not stored")
-                             : absl::StrCat("id=", OrDash(spec.policy_id()),
-                                            "  display-name=", OrDash(spec.policy_display_name()),
-                                            "  labels=", OrDash(Labels(spec.policy_labels()))));
+  if (!spec.has_similarity())
+    details.Add("Library", spec.skip_library()
+                               ? std::string("learned policy not stored")
+                               : absl::StrCat("id=", OrDash(spec.policy_id()),
+                                              "  display-name=", OrDash(spec.policy_display_name()),
+                                              "  labels=", OrDash(Labels(spec.policy_labels()))));
   details.Add("Progress",
               absl::StrCat(Progress(job.progress()), "  ", PhaseName(job.progress().phase()),
                            "  average gain ", FormatGain(job.progress().average_gain())));

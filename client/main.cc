@@ -55,6 +55,7 @@ int Run(int argc, char** argv) {
   prclient::AddJobCommands(app, action);
   prclient::AddPolicyCommands(app, action);
   prclient::AddDomainCommands(app, action);
+  prclient::AddSimilarityCommands(app, action);
 
   try {
     app.parse(argc, argv);

@@ -54,6 +54,9 @@ void ProgressDisplay::OnEvent(const pb::JobEvent& event) {
       Note(absl::StrCat("selected ", event.selected().policy(),
                         "  W=", FormatGain(event.selected().similarity())));
       break;
+    case pb::JobEvent::kSimilarityEntry:
+      OnSimilarityEntry(event.similarity_entry());
+      break;
     case pb::JobEvent::kCompleted:
     case pb::JobEvent::KIND_NOT_SET:
       // The outcome is printed from the final Job; unknown kinds are
@@ -82,6 +85,29 @@ void ProgressDisplay::OnTrial(const pb::TrialEvent& trial) {
   }
   last_redraw_ = now;
   last_line_ = StatusLine(trial);
+  out_ << '\r' << last_line_ << kClearToEol << std::flush;
+  live_line_shown_ = true;
+}
+
+void ProgressDisplay::OnSimilarityEntry(const pb::SimilarityEntry& entry) {
+  const int total = std::max(1, entry.entries_total());
+  std::string line = absl::StrCat(
+      "entry ", entry.entries_done(), "/", total, "  W(", entry.policy(), ", task of ",
+      entry.task_policy(), ") = ", FormatGain(entry.mean()), " ± ", FormatGain(entry.stddev()));
+  if (!options_.live) {
+    // A line per entry for a small matrix; about 32 lines for a large one.
+    const int every = std::max(1, total / 32);
+    if (total <= 64 || entry.entries_done() % every == 0 || entry.entries_done() == total) {
+      out_ << line << '\n' << std::flush;
+    }
+    return;
+  }
+  last_line_ =
+      absl::StrCat(Bar(entry.entries_done(), total), " ",
+                   absl::StrFormat("%3d%%", entry.entries_done() * 100 / total), "  ", line);
+  const auto now = std::chrono::steady_clock::now();
+  if (entry.entries_done() < total && now - last_redraw_ < options_.redraw_interval) return;
+  last_redraw_ = now;
   out_ << '\r' << last_line_ << kClearToEol << std::flush;
   live_line_shown_ = true;
 }

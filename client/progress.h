@@ -42,6 +42,8 @@ class ProgressDisplay {
 
  private:
   void OnTrial(const policyreuse::v1::TrialEvent& trial);
+  // A similarity job's entry: a progress line of entries.
+  void OnSimilarityEntry(const policyreuse::v1::SimilarityEntry& entry);
   std::string StatusLine(const policyreuse::v1::TrialEvent& trial) const;
   void ClearLive();
 

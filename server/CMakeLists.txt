@@ -47,6 +47,9 @@ add_library(pr_server
   postgres_store.cc
   scheduler.cc
   service.cc
+  similarity_job.cc
+  similarity_prior.cc
+  similarity_spec.cc
   sqlite.cc
   sqlite_store.cc
   store.cc

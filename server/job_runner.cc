@@ -21,6 +21,7 @@
 #include "server/log.h"
 #include "server/names.h"
 #include "server/policy_message.h"
+#include "server/similarity_job.h"
 #include "server/validation.h"
 
 namespace policy_reuse::server {
@@ -352,11 +353,14 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
   auto id = ParseJobName("name", job.name());
   if (!id.ok()) return;
   const pb::JobSpec& spec = job.spec();
-  auto inputs = LoadInputs(store, spec);
+  const bool similarity = spec.has_similarity();
+  // A similarity job loads its own (similarity_job.h).
+  auto inputs = similarity ? absl::StatusOr<JobInputs>(JobInputs{}) : LoadInputs(store, spec);
   const PolicyReuseConfig config = PolicyReuseConfigOf(spec);
-  // Only table2 and scratch take checkpoints (prq and bandit start over).
-  const bool checkpointed =
-      spec.method() != pb::REUSE_METHOD_PRQ && spec.method() != pb::REUSE_METHOD_BANDIT;
+  // Only table2 and scratch take checkpoints (prq, bandit and similarity
+  // jobs start over).
+  const bool checkpointed = !similarity && spec.method() != pb::REUSE_METHOD_PRQ &&
+                            spec.method() != pb::REUSE_METHOD_BANDIT;
   std::optional<Resume> resume;
   if (claimed.checkpoint && checkpointed) resume = DecodeCheckpoint(job, *claimed.checkpoint);
   if (resume && inputs.ok()) {
@@ -427,7 +431,27 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
     }
   };
 
-  if (!inputs.ok()) {
+  if (similarity) {
+    const SimilarityRunEnd run = MeasureSimilarity(store, job, sink, control);
+    switch (run.kind) {
+      case SimilarityRunEnd::kSucceeded:
+        end(pb::JOB_STATE_SUCCEEDED, absl::OkStatus(), nullptr, nullptr);
+        break;
+      case SimilarityRunEnd::kCancelled:
+        end(pb::JOB_STATE_CANCELLED, absl::CancelledError("cancelled by request"), nullptr,
+            nullptr);
+        break;
+      case SimilarityRunEnd::kStopped:
+        break;  // Left RUNNING, to start over at the next start.
+      case SimilarityRunEnd::kFailed:
+        if (absl::IsAborted(run.error)) {
+          LogWarning(absl::StrCat(job.name(), ": stale run stops: ", run.error.message()));
+        } else {
+          end(pb::JOB_STATE_FAILED, run.error, nullptr, nullptr);
+        }
+        break;
+    }
+  } else if (!inputs.ok()) {
     end(pb::JOB_STATE_FAILED, inputs.status(), nullptr, nullptr);
   } else {
     std::vector<const QTable*> candidates;

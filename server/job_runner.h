@@ -24,6 +24,10 @@
 // (library_decision.h, spec.library) decides whether the learned policy is
 // stored; the decision is recorded on the job and on the policy.
 //
+// A similarity job (JobSpec.similarity) measures its matrix instead
+// (similarity_job.h), with no checkpoint: resumed, it starts over from its
+// seed, as prq does.
+//
 // The job's end is one transaction (job_lifecycle.h, finish): the terminal
 // state change is always the job's last event, numbered after everything
 // stored; `completed` is stored only together with the learned policy.

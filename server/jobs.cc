@@ -57,6 +57,21 @@ absl::StatusOr<pb::Job> Jobs::GetJob(const pb::GetJobRequest& request) {
   return store_.GetJob(*id);
 }
 
+absl::StatusOr<pb::SimilarityMatrix> Jobs::GetSimilarityMatrix(const pb::GetJobRequest& request) {
+  auto job = GetJob(request);
+  if (!job.ok()) return job.status();
+  if (!job->spec().has_similarity()) {
+    return absl::FailedPreconditionError(
+        absl::StrCat(job->name(), " is not a similarity job (JobSpec.similarity)"));
+  }
+  if (job->state() != pb::JOB_STATE_SUCCEEDED) {
+    return absl::FailedPreconditionError(
+        absl::StrCat(job->name(), " is ", pb::JobState_Name(job->state()),
+                     "; its matrix is there once it has SUCCEEDED"));
+  }
+  return job->result().similarity_matrix();
+}
+
 absl::StatusOr<pb::ListJobsResponse> Jobs::ListJobs(const pb::ListJobsRequest& request) {
   if (!pb::JobState_IsValid(request.state())) {
     return absl::InvalidArgumentError("state is not a known JobState");

@@ -49,6 +49,10 @@ class Jobs {
   // another spec is INVALID_ARGUMENT.
   absl::StatusOr<pb::Job> SubmitTask(const pb::SubmitTaskRequest& request);
   absl::StatusOr<pb::Job> GetJob(const pb::GetJobRequest& request);
+  // The matrix of a similarity job (its result's similarity_matrix):
+  // FAILED_PRECONDITION when the job is not a similarity job or has not
+  // SUCCEEDED (saying which state it is in).
+  absl::StatusOr<pb::SimilarityMatrix> GetSimilarityMatrix(const pb::GetJobRequest& request);
   absl::StatusOr<pb::ListJobsResponse> ListJobs(const pb::ListJobsRequest& request);
   absl::StatusOr<pb::Job> CancelJob(const pb::CancelJobRequest& request);
   absl::Status DeleteJob(const pb::DeleteJobRequest& request);

@@ -79,6 +79,8 @@ ABSL_FLAG(int, max_goals, policy_reuse::server::kDefaultMaxGoals, "Most goal cel
 ABSL_FLAG(int64_t, max_job_memory_bytes, policy_reuse::server::kDefaultMaxJobMemoryBytes,
           "SubmitTask refuses a job whose estimated memory ((candidates + 4) x Q table size) "
           "exceeds this.");
+ABSL_FLAG(int, max_similarity_policies, policy_reuse::server::kDefaultMaxSimilarityPolicies,
+          "Most policies of one similarity-matrix job (JobSpec.similarity): n x n entries.");
 ABSL_FLAG(std::string, tls_cert, "", "PEM certificate chain; with --tls_key, serve TLS.");
 ABSL_FLAG(std::string, tls_key, "", "PEM private key for --tls_cert.");
 ABSL_FLAG(int, max_message_bytes, policy_reuse::server::kDefaultMaxMessageBytes,
@@ -149,6 +151,7 @@ int main(int argc, char** argv) {
        {std::pair{"--max_watchers_per_job", absl::GetFlag(FLAGS_max_watchers_per_job)},
         std::pair{"--max_watchers", absl::GetFlag(FLAGS_max_watchers)},
         std::pair{"--max_goals", absl::GetFlag(FLAGS_max_goals)},
+        std::pair{"--max_similarity_policies", absl::GetFlag(FLAGS_max_similarity_policies)},
         std::pair{"--max_concurrent_imports", absl::GetFlag(FLAGS_max_concurrent_imports)}}) {
     if (value < 1) return Fail(absl::StrCat(name, " must be at least 1"));
   }
@@ -240,6 +243,7 @@ int main(int argc, char** argv) {
   options.jobs.max_message_bytes = options.library.max_message_bytes;
   options.jobs.limits.max_goals = options.library.max_goals;
   options.jobs.limits.max_job_memory_bytes = absl::GetFlag(FLAGS_max_job_memory_bytes);
+  options.jobs.limits.max_similarity_policies = absl::GetFlag(FLAGS_max_similarity_policies);
   options.max_watchers_per_job = absl::GetFlag(FLAGS_max_watchers_per_job);
   options.max_watchers = absl::GetFlag(FLAGS_max_watchers);
   options.stream_threads = absl::GetFlag(FLAGS_stream_threads);

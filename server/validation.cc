@@ -1,6 +1,7 @@
 #include "server/validation.h"
 
 #include <cmath>
+#include <optional>
 #include <set>
 
 #include "absl/random/random.h"
@@ -9,6 +10,8 @@
 #include "common/library_prior.h"
 #include "server/names.h"
 #include "server/quote.h"
+#include "server/similarity_prior.h"
+#include "server/similarity_spec.h"
 
 namespace policy_reuse::server {
 namespace {
@@ -315,8 +318,18 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
   auto map = GridMap::Parse(domain->map_text());
   if (!map.ok())
     return absl::DataLossError(absl::StrCat("stored map of ", spec.domain(), " is invalid"));
+  if (spec.has_similarity()) return NormalizeSimilaritySpec(std::move(spec), store, *map, limits);
   if (auto task = TaskFromProto("spec.task", spec.task(), *map, limits.max_goals); !task.ok())
     return task.status();
+  // Checked whether or not the prior ranks, so that a bad name is always
+  // refused.
+  std::optional<StoredColumn> stored_column;
+  if (!spec.prior_similarity_job().empty()) {
+    auto task = TaskFromProto("spec.task", spec.task(), *map, limits.max_goals);
+    auto column = StoredSimilarityColumn(spec, *task, *map, store);
+    if (!column.ok()) return column.status();
+    stored_column = *std::move(column);
+  }
 
   spec.clear_prior();  // Output only.
   if (auto s = ResolveMethod(spec); !s.ok()) return s;
@@ -361,6 +374,7 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
       // More than the budget fits: the prior's top m, ranked on metadata.
       auto task = TaskFromProto("spec.task", spec.task(), *map, limits.max_goals);
       if (!task.ok()) return task.status();
+      if (stored_column) ApplyStoredColumn(*stored_column, *library);
       const PriorConfig prior_config;
       const int m =
           std::min(PriorCandidateCount(MethodConfigOf(spec), prior_config), kMaxJobCandidates);
@@ -369,7 +383,9 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
       pb::LibraryPrior* prior = spec.mutable_prior();
       prior->set_library_size(ranking->library_size);
       prior->set_not_considered(ranking->not_considered + ranking->other_domain);
-      prior->set_summary(ranking->summary);
+      prior->set_summary(stored_column
+                             ? absl::StrCat(ranking->summary, "; ", stored_column->description)
+                             : ranking->summary);
       for (const RankedEntry& r : ranking->considered) {
         const LibraryEntry& e = (*library)[r.entry];
         spec.add_candidate_policies(e.id);
@@ -378,6 +394,7 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
         c->set_goal_distance(std::isfinite(r.goal_distance) ? r.goal_distance : -1);
         c->set_labels_matched(r.labels_matched);
         c->set_reason(r.reason);
+        if (r.stored_similarity) c->mutable_stored_similarity()->set_value(*r.stored_similarity);
       }
     }
   }
@@ -399,6 +416,20 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
         " MiB (prserver --max_job_memory_bytes): name fewer spec.candidate_policies"));
   }
 
+  if (auto s = ResolveLearningAndSeed(spec); !s.ok()) return s;
+  // Whether the id is free is decided when the job is stored, atomically
+  // with reserving it (Store::InsertJob).
+  if (!spec.policy_id().empty()) {
+    if (auto s = ValidateId("spec.policy_id", spec.policy_id()); !s.ok()) return s;
+  }
+  if (spec.policy_display_name().size() > 256) {
+    return Invalid("spec.policy_display_name", "is longer than 256 bytes");
+  }
+  if (auto s = ValidateLabels("spec.policy_labels", spec.policy_labels()); !s.ok()) return s;
+  return spec;
+}
+
+absl::Status ResolveLearningAndSeed(pb::JobSpec& spec) {
   // The paper's values, from the core's own defaults.
   const PolicyReuseConfig defaults;
   if (!spec.has_alpha()) spec.mutable_alpha()->set_value(defaults.learning.alpha);
@@ -419,16 +450,7 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
     absl::BitGen gen;
     spec.mutable_seed()->set_value(absl::Uniform<uint64_t>(gen));
   }
-  // Whether the id is free is decided when the job is stored, atomically
-  // with reserving it (Store::InsertJob).
-  if (!spec.policy_id().empty()) {
-    if (auto s = ValidateId("spec.policy_id", spec.policy_id()); !s.ok()) return s;
-  }
-  if (spec.policy_display_name().size() > 256) {
-    return Invalid("spec.policy_display_name", "is longer than 256 bytes");
-  }
-  if (auto s = ValidateLabels("spec.policy_labels", spec.policy_labels()); !s.ok()) return s;
-  return spec;
+  return absl::OkStatus();
 }
 
 PolicyReuseConfig PolicyReuseConfigOf(const pb::JobSpec& spec) {

@@ -37,9 +37,14 @@ inline constexpr int kDefaultMaxGoals = 10'000;
 // EstimateJobMemoryBytes().
 inline constexpr int64_t kDefaultMaxJobMemoryBytes = int64_t{1} << 30;
 
+// Policies of one similarity matrix (--max_similarity_policies): 64 make
+// 4096 entries, 4 million trials with the default 10 runs of 100.
+inline constexpr int kDefaultMaxSimilarityPolicies = 64;
+
 struct JobLimits {
   int max_goals = kDefaultMaxGoals;
   int64_t max_job_memory_bytes = kDefaultMaxJobMemoryBytes;
+  int max_similarity_policies = kDefaultMaxSimilarityPolicies;
 };
 
 // A job's peak memory: every candidate's Q table is held decoded while it
@@ -77,8 +82,18 @@ absl::StatusOr<QTable> QTableFromProto(absl::string_view field, const pb::QTable
 // (INVALID_ARGUMENT for a value out of range or an unknown enum value).
 // RESOURCE_EXHAUSTED when the job's estimated memory exceeds
 // limits.max_job_memory_bytes.
+//
+// A spec with `similarity` is a similarity job: NormalizeSimilaritySpec
+// (similarity_spec.h) checks it instead. A task spec's
+// prior_similarity_job must name a SUCCEEDED similarity job of the same
+// domain (similarity_prior.h), whose matrix the prior then ranks by.
 absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& spec, Store& store,
                                              const JobLimits& limits = {});
+
+// Fills in the learning parameters (alpha, gamma, horizon, psi, upsilon:
+// the paper's values) and checks their ranges, naming the field; draws the
+// seed when unset. Shared by task and similarity specs.
+absl::Status ResolveLearningAndSeed(pb::JobSpec& spec);
 
 // The core's configuration for a normalized spec: what the job runs, and
 // what a spec that NormalizeJobSpec accepted must pass.

@@ -268,6 +268,12 @@ void AddApiRoutes(httplib::Server& server, HttpServer::Impl& impl) {
     request.set_name(JobPathName(req));
     Reply(res, impl.jobs.GetJob(request));
   });
+  server.Get(R"(/api/jobs/([^/]{1,40})/similarity)",
+             [&](const httplib::Request& req, httplib::Response& res) {
+               pb::GetJobRequest request;
+               request.set_name(JobPathName(req));
+               Reply(res, impl.jobs.GetSimilarityMatrix(request));
+             });
   server.Post(R"(/api/jobs/([^/]{1,40})/cancel)",
               [&](const httplib::Request& req, httplib::Response& res) {
                 pb::CancelJobRequest request;

@@ -16,6 +16,8 @@
 //   GET  /api/jobs/{n}                GetJob
 //   POST /api/jobs/{n}/cancel         CancelJob
 //   GET  /api/jobs/{n}/curve          the learning curve in min/max buckets (?buckets=)
+//   GET  /api/jobs/{n}/similarity     a similarity job's SimilarityMatrix (409 unless
+//                                     it is one and has SUCCEEDED)
 //   GET  /api/jobs/{n}/events         text/event-stream (event_stream.h)
 //
 // Auth: when the Authenticator has tokens, every /api request must carry

@@ -299,6 +299,22 @@ else
 fi
 has "restart ends" "$(tail -1 "$WORK/restart.out")" '"stateChange":{"state":"JOB_STATE_CANCELLED"'
 
+# --- similarity ------------------------------------------------------------------
+run "similarity submit" 0 similarity submit --domain office --policy src --trials 20 --runs 2 \
+  --seed 1 --follow
+has "similarity entry" "$OUT" "entry 1/1  W(policies/src, task of policies/src) = "
+has "similarity table" "$OUT" "PI_i \\ OMEGA_j"
+SJOB=$(sed -n 's/^\(jobs\/[0-9]*\) submitted$/\1/p' <<<"$OUT")
+run "similarity show" 0 similarity show "$SJOB" --svg "$WORK/matrix.svg"
+has "similarity show table" "$OUT" "W(Pi_i, Omega_j): mean gain of 20 trials"
+has "similarity svg" "$(cat "$WORK/matrix.svg")" "<svg xmlns"
+run "similarity show json" 0 similarity show "$SJOB" -o json
+has "similarity json" "$OUT" '"runs": 2'
+run "similarity zero trials" 13 similarity submit --domain office --policy src --trials 0
+has "similarity zero trials message" "$ERR" "spec.similarity.trials"
+run "similarity of a task job" 1 similarity show "$RJOB"
+has "similarity of a task job message" "$ERR" "is not a similarity job"
+
 stop_server
 echo "client_e2e: $PASSED passed, $FAILED failed"
 [[ $FAILED -eq 0 ]]

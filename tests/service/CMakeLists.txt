@@ -14,6 +14,7 @@ add_executable(pr_service_tests
   reflection_client.cc
   restart_test.cc
   security_test.cc
+  similarity_test.cc
   slow_reuse_test.cc
   soak_test.cc
   server_process.cc
