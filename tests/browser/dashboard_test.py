@@ -8,7 +8,8 @@ prclient and checks, in the browser, that the job's curve gains plotted
 points while it runs, that it ends SUCCEEDED with its candidates' W_i, that
 the learned policy's map draws one greedy arrow per free cell, that the
 library, jobs and submit pages render at 1280x800 and 390x800, and that the
-browser logged no console error. Saves screenshots to --out.
+browser logged no console error, and opens a similarity job's heatmap from
+its job page and checks its cells against the API. Saves screenshots to --out.
 
 Usage: dashboard_test.py --build build --out out/dashboard
 Prints 'browser: N passed, M failed' and exits non-zero on a failure.
@@ -255,6 +256,45 @@ def main():
             browser.resize(1280, 800)
 
         check("the jobs page fits a narrow screen", narrow)
+
+        def similarity_heatmap():
+            sim = json.loads(subprocess.run(
+                client + ["--output", "json", "similarity", "submit", "--domain", "office",
+                          "--policy", "past-a", "--policy", f"job-{job_id}", "--trials", "50",
+                          "--runs", "3", "--seed", "2"],
+                check=True, capture_output=True, text=True).stdout)
+            sim_id = sim["name"].split("/")[1]
+            browser.go(f"{site}/#/jobs/{sim_id}")
+            browser.wait("return document.querySelector('#similarity-link')",
+                         what="the job page's link to its heatmap")
+            browser.js("document.querySelector('#similarity-link').click()")
+            browser.wait("return +document.querySelector('#heatmap')?.dataset.cells === 4",
+                         timeout=60, what="the heatmap's 4 cells")
+            browser.wait("return document.querySelector('#job-state')?.textContent === 'succeeded'",
+                         timeout=60, what="the similarity job to succeed")
+            matrix = http("GET", f"{site}/api/jobs/{sim_id}/similarity")
+            cells = browser.js("""return [...document.querySelectorAll('#heatmap td.cell')].map(
+                (td) => [+td.dataset.row, +td.dataset.col, +td.dataset.mean, td.textContent])""")
+            assert len(cells) == 4, cells
+            for row, col, mean, text in cells:
+                want = matrix["mean"][row * 2 + col]
+                assert abs(mean - want) < 1e-12, (row, col, mean, want)
+                assert f"{want:.3f}" in text, (text, want)
+            # Each column's largest entry is outlined.
+            best = browser.js("return document.querySelectorAll('#heatmap td.cell.best').length")
+            assert best == 2, best
+            browser.screenshot(f"{args.out}/similarity.png")
+            browser.resize(390, 800)
+            browser.go(f"{site}/#/similarity/{sim_id}")
+            browser.wait("return +document.querySelector('#heatmap')?.dataset.cells === 4",
+                         what="the heatmap on a narrow screen")
+            overflow = browser.js("return document.documentElement.scrollWidth - window.innerWidth")
+            assert overflow <= 0, f"the page is {overflow} px wider than the window"
+            browser.js("document.querySelector('#heatmap').scrollIntoView()")
+            browser.screenshot(f"{args.out}/similarity-narrow.png")
+            browser.resize(1280, 800)
+
+        check("the similarity heatmap shows the matrix's cells", similarity_heatmap)
 
         def no_console_errors():
             errors = browser.console_errors()

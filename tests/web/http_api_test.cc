@@ -214,5 +214,50 @@ TEST(HttpStartTest, RefusesAMalformedAddress) {
       << exit.stderr_text;
 }
 
+TEST_F(HttpApiTest, SimilarityMatrixOfAJobAsJson) {
+  // Two learned policies, then the matrix of both.
+  for (const char* goal : {R"({"x":12,"y":15})", R"({"x":18,"y":14})"}) {
+    const std::string body = absl::StrCat(R"({"spec":{"domain":"domains/office","task":{"goals":[)",
+                                          goal, R"(]},"totalTrials":300,"seed":3}})");
+    auto r = client_->Post("/api/jobs", body, "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 201) << r->body;
+    EXPECT_EQ(WaitForEnd(*client_, json::parse(r->body)["name"])["state"], "JOB_STATE_SUCCEEDED");
+  }
+  auto submitted = client_->Post(
+      "/api/jobs",
+      R"({"spec":{"domain":"domains/office","similarity":{"trials":20,"runs":2},"seed":4}})",
+      "application/json");
+  ASSERT_TRUE(submitted);
+  ASSERT_EQ(submitted->status, 201) << submitted->body;
+  const std::string name = json::parse(submitted->body)["name"];
+  const json job = WaitForEnd(*client_, name);
+  ASSERT_EQ(job["state"], "JOB_STATE_SUCCEEDED") << job.dump();
+  const json m = Body(client_->Get("/api/" + name + "/similarity"));
+  ASSERT_EQ(m["policies"].size(), 2u) << m.dump();
+  EXPECT_EQ(m["policies"][0], "policies/job-1");
+  ASSERT_EQ(m["mean"].size(), 4u);
+  ASSERT_EQ(m["stddev"].size(), 4u);
+  ASSERT_EQ(m["tasks"].size(), 2u);
+  EXPECT_EQ(m["trials"], 20);
+  EXPECT_EQ(m["runs"], 2);
+  // The same numbers GetJob has.
+  EXPECT_EQ(m["mean"], job["result"]["similarityMatrix"]["mean"]);
+  for (const json& w : m["mean"]) {
+    EXPECT_GE(w.get<double>(), 0.0);
+    EXPECT_LE(w.get<double>(), 1.0);
+  }
+
+  // A task job has no matrix; unknown and malformed jobs are the usual.
+  ExpectError(client_->Get("/api/jobs/1/similarity"), 409, "not a similarity job");
+  ExpectError(client_->Get("/api/jobs/99/similarity"), 404, "jobs/99");
+  ExpectError(client_->Get("/api/jobs/x1/similarity"), 400, "jobs/{number}");
+  // A bad similarity spec names the field.
+  ExpectError(client_->Post("/api/jobs",
+                            R"({"spec":{"domain":"domains/office","similarity":{"trials":0}}})",
+                            "application/json"),
+              400, "spec.similarity.trials");
+}
+
 }  // namespace
 }  // namespace policy_reuse::testing

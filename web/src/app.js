@@ -1,6 +1,7 @@
 // prserver's dashboard: a small single-page app over /api (see
 // server/http/http_server.h). Pages by URL hash: #/jobs, #/jobs/{n},
-// #/library, #/policies/{id}, #/submit. No framework; uPlot draws curves.
+// #/library, #/policies/{id}, #/submit, #/similarity (the similarity jobs),
+// #/similarity/{n} (a matrix's heatmap). No framework; uPlot draws curves.
 'use strict';
 
 const $ = (sel, root = document) => root.querySelector(sel);
@@ -57,6 +58,7 @@ const METHODS = { REUSE_METHOD_TABLE2: 'Policy Reuse (Table 2)', REUSE_METHOD_PR
   REUSE_METHOD_BANDIT: 'successive halving + PRQ', REUSE_METHOD_SCRATCH: 'from scratch' };
 function method(spec) {
   if (!spec) return '';
+  if (spec.similarity) return `similarity matrix, ${(spec.candidatePolicies || []).length} policies`;
   if (spec.fromScratch && (!spec.method || spec.method === 'REUSE_METHOD_UNSPECIFIED')) return 'from scratch';
   const name = METHODS[spec.method] || 'Policy Reuse';
   const n = (spec.candidatePolicies || []).length;
@@ -96,6 +98,8 @@ const cancelJob = (name) => api(`/api/jobs/${idOf(name)}/cancel`, { method: 'POS
 
 // --- One job: its facts, candidates' W_i and the live curve ---
 async function jobPage(n) {
+  const first = await api(`/api/jobs/${n}`);
+  if (first.spec?.similarity) return similarityJobPage(n, first);
   main.innerHTML = `<h1 id="job-title">jobs/${esc(n)}</h1><div class="facts" id="facts"></div>
     <div class="card"><div id="chart" data-points="0"></div></div>
     <h2>Candidates (W<sub>i</sub>, similarity)</h2><div class="scroll"><table id="scores"><thead><tr><th>Policy</th><th class="num">W</th><th class="num">Trials</th></tr></thead><tbody></tbody></table></div>`;
@@ -172,6 +176,110 @@ async function jobPage(n) {
   const resize = () => { if (plot) plot.setSize({ width: width(), height: 320 }); };
   window.addEventListener('resize', resize);
   onLeave(() => window.removeEventListener('resize', resize));
+}
+
+// --- Similarity: a matrix job's heatmap, W(Pi_i, Omega_j) ---
+const goalsText = (task) => (task?.goals || []).map((g) => `(${g.x ?? 0},${g.y ?? 0})`).join(' ');
+function similarityFacts(j) {
+  const o = j.spec?.similarity || {};
+  return [
+    ['state', `<span class="state-${esc(j.state)}" id="job-state">${esc(shortState(j.state))}</span>`],
+    ['domain', esc(j.spec?.domain)], ['policies', String((j.spec?.candidatePolicies || []).length)],
+    ['per entry', `${o.trials ?? '–'} trials × ${o.runs ?? '–'} runs`], ['seed', esc(j.spec?.seed ?? '–')],
+    ['progress', progressCell(j)],
+    ['error', j.error?.message ? `<span class="error">${esc(j.error.message)}</span>` : '–'],
+  ].map(([k, v]) => `<div><span>${k}</span>${v}</div>`).join('');
+}
+// The job page of a similarity job: its facts and the way to its heatmap.
+function similarityJobPage(n, job) {
+  main.innerHTML = `<h1 id="job-title">jobs/${esc(n)}</h1><div class="facts" id="facts">${similarityFacts(job)}</div>
+    <div class="card"><p>A similarity-matrix job: W of π-reuse of each policy on each one's task.</p>
+    <p><a id="similarity-link" href="#/similarity/${esc(n)}">Open the heatmap</a></p></div>`;
+  every(1000, async () => { $('#facts').innerHTML = similarityFacts(await api(`/api/jobs/${n}`)); });
+}
+// White to dark blue, as prclient's SVG heatmap (experiment/svg_heatmap.cc).
+function heatColour(t) {
+  t = Math.max(0, Math.min(1, t));
+  const c = [[247, 8], [251, 48], [255, 107]].map(([a, b]) => Math.round(a + (b - a) * t));
+  return { bg: `rgb(${c.join(',')})`, ink: t > 0.55 ? '#fff' : '#111' };
+}
+async function similarityListPage() {
+  main.innerHTML = `<h1>Similarity matrices</h1><p>Measure one with <code>prclient similarity submit --domain office</code>.</p>
+    <div class="scroll"><table id="similarity-jobs"><thead><tr><th>Job</th><th>State</th><th>Domain</th><th class="num">Policies</th><th>Progress</th></tr></thead><tbody></tbody></table></div>`;
+  const refresh = async () => {
+    const list = await api('/api/jobs?page_size=1000');
+    const rows = (list.jobs || []).filter((j) => j.spec?.similarity).reverse().map((j) => `<tr>
+      <td><a href="#/similarity/${esc(idOf(j.name))}">${esc(j.name)}</a></td><td class="state-${esc(j.state)}">${esc(shortState(j.state))}</td>
+      <td>${esc(j.spec.domain)}</td><td class="num">${(j.spec.candidatePolicies || []).length}</td><td class="num">${progressCell(j)}</td></tr>`);
+    $('#similarity-jobs tbody').innerHTML = rows.join('') || '<tr><td colspan="5">No similarity jobs.</td></tr>';
+  };
+  await refresh();
+  every(2000, () => refresh().catch(showError));
+}
+async function similarityPage(n) {
+  const job = await api(`/api/jobs/${n}`);
+  if (!job.spec?.similarity) throw new Error(`jobs/${n} is not a similarity job`);
+  const policies = job.spec.candidatePolicies || [];
+  const k = policies.length;
+  main.innerHTML = `<h1>Similarity of <a href="#/jobs/${esc(n)}">jobs/${esc(n)}</a></h1>
+    <div class="facts" id="facts">${similarityFacts(job)}</div>
+    <div class="card"><p class="legend">Row Π<sub>i</sub>: the policy reused. Column Ω<sub>j</sub>: the task of policy j.
+    Each cell: W(Π<sub>i</sub>, Ω<sub>j</sub>), the mean gain of π-reuse of Π<sub>i</sub> on Ω<sub>j</sub>, ± its standard deviation over the runs;
+    outlined: the largest of its column.</p>
+    <div class="scroll"><table id="heatmap" class="heatmap" data-cells="0"><thead><tr><th class="corner">Π<sub>i</sub> \\ Ω<sub>j</sub></th>
+    ${policies.map((p, j) => `<th class="num" title="${esc(p)}"><a href="#/policies/${esc(idOf(p))}">${esc(idOf(p))}</a></th>`).join('')}</tr></thead>
+    <tbody>${policies.map((p, i) => `<tr><th title="${esc(p)}"><a href="#/policies/${esc(idOf(p))}">${esc(idOf(p))}</a></th>
+      ${policies.map((q, j) => `<td class="cell" data-row="${i}" data-col="${j}">…</td>`).join('')}</tr>`).join('')}</tbody></table></div></div>`;
+  const mean = new Array(k * k).fill(null);
+  const sd = new Array(k * k).fill(null);
+  const paint = () => {
+    const known = mean.filter((x) => x !== null);
+    const hi = Math.max(0, ...known), lo = Math.min(0, ...known);
+    const best = [];
+    for (let j = 0; j < k; j++) {
+      let b = -1;
+      for (let i = 0; i < k; i++) if (mean[i * k + j] !== null && (b < 0 || mean[i * k + j] > mean[b * k + j])) b = i;
+      best.push(b);
+    }
+    let cells = 0;
+    main.querySelectorAll('#heatmap td.cell').forEach((td) => {
+      const i = Number(td.dataset.row), j = Number(td.dataset.col), v = mean[i * k + j];
+      if (v === null) return;
+      const { bg, ink } = heatColour(hi > lo ? (v - lo) / (hi - lo) : 0);
+      td.style.background = bg; td.style.color = ink;
+      td.dataset.mean = String(v);
+      td.classList.toggle('best', best[j] === i);
+      td.innerHTML = `${fmt(v)}<small>± ${fmt(sd[i * k + j])}</small>`;
+      td.title = `W(${policies[i]}, task of ${policies[j]}) = ${fmt(v, 4)} ± ${fmt(sd[i * k + j], 4)}`;
+      cells++;
+    });
+    $('#heatmap').dataset.cells = String(cells);
+  };
+  const final = async () => {
+    const m = await api(`/api/jobs/${n}/similarity`);
+    (m.mean || []).forEach((v, i) => { mean[i] = v; sd[i] = (m.stddev || [])[i] ?? 0; });
+    paint();
+  };
+  if (job.state === 'JOB_STATE_SUCCEEDED') return final();
+  // Live: every entry as it is measured, from the job's event stream.
+  const q = token() ? `?access_token=${encodeURIComponent(token())}` : '';
+  const source = new EventSource(`/api/jobs/${n}/events${q}`);
+  source.onmessage = (ev) => {
+    const e = JSON.parse(ev.data).similarityEntry;
+    if (!e) return;
+    const at = (e.row ?? 0) * k + (e.column ?? 0);
+    mean[at] = e.mean ?? 0; sd[at] = e.stddev ?? 0;
+    paint();
+  };
+  source.addEventListener('end', async () => {
+    source.close();
+    const j = await api(`/api/jobs/${n}`);
+    $('#facts').innerHTML = similarityFacts(j);
+    if (j.state === 'JOB_STATE_SUCCEEDED') await final();
+  });
+  source.addEventListener('shutdown', () => source.close());
+  onLeave(() => source.close());
+  every(1000, async () => { $('#facts').innerHTML = similarityFacts(await api(`/api/jobs/${n}`)); });
 }
 
 // --- Library ---
@@ -289,6 +397,8 @@ async function route() {
     else if (parts[0] === 'library') await libraryPage();
     else if (parts[0] === 'policies' && parts[1]) await policyPage(parts[1]);
     else if (parts[0] === 'submit') await submitPage();
+    else if (parts[0] === 'similarity' && parts[1]) await similarityPage(parts[1]);
+    else if (parts[0] === 'similarity') await similarityListPage();
     else await jobsPage(params);
   } catch (e) { showError(e); }
 }
