@@ -100,8 +100,8 @@ class JobObserver final : public PolicyReuseObserver {
   bool OnTrial(ReusePhase phase, int candidate, int trial, int phase_trial,
                const TrialOutcome& outcome) override {
     // One clock read a trial, shared by the event, the flush and the
-    // checkpoint decisions.
-    now_ = absl::Now();
+    // checkpoint decisions; the coarse clock, as it costs a fifth.
+    now_ = CoarseNow();
     EventBatch::Trial t;
     t.gain_sum_before = gain_sum_;
     gain_sum_ += outcome.gain;
@@ -388,6 +388,7 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
   bool ended = false;
   const auto end = [&](pb::JobState state, absl::Status why, const pb::Policy* policy,
                        const std::string* q_binary) {
+    control.ending.store(true);
     for (int retries = 0;;) {
       job.set_state(state);
       *job.mutable_end_time() = Now();
