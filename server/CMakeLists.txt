@@ -52,6 +52,7 @@ add_library(pr_server
   similarity_spec.cc
   sqlite.cc
   sqlite_store.cc
+  wal_checkpointer.cc
   store.cc
   store_rows.cc
   thread_priority.cc
