@@ -95,6 +95,11 @@ SimilarityRunEnd MeasureSimilarity(Store& store, pb::Job& job, EventSink& sink,
   bool cancel_requested = false;
   for (int k = 0; k < entries; ++k) {
     if (control.cancel.load() || cancel_requested) return {SimilarityRunEnd::kCancelled, {}};
+    if (control.lease_lost.load()) {
+      // Another replica may own the job by now: write nothing more.
+      return Failed(absl::AbortedError(
+          absl::StrCat(job.name(), ": its lease could not be renewed; nothing more is written")));
+    }
     if (control.stop != nullptr && control.stop->load()) {
       if (absl::Status s = sink.Flush(&cancel_requested); !s.ok()) return Failed(s);
       return {SimilarityRunEnd::kStopped, {}};

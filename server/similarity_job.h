@@ -9,7 +9,7 @@
 // stored (they come out the same), watchers see one gapless sequence, and
 // the matrix is bit for bit that of an uninterrupted run. An entry costs
 // runs * trials trials (1000 by default, milliseconds), so little is redone.
-// Cancellation and a server stop are checked between entries.
+// Cancellation, a server stop and a lost lease are checked between entries.
 //
 // Thread safety: runs on the job's thread, on one core; `store`, `job` and
 // `sink` are borrowed for the call.
