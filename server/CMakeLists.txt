@@ -48,6 +48,9 @@ add_library(pr_server
   scheduler.cc
   scheduler_replicas.cc
   service.cc
+  similarity_job.cc
+  similarity_prior.cc
+  similarity_spec.cc
   sqlite.cc
   sqlite_store.cc
   wal_checkpointer.cc
