@@ -72,24 +72,10 @@ absl::StatusOr<pb::JobSpec> BuildSpec(const SimilarityFlags& flags) {
 }
 
 int Submit(Connection& connection, const SimilarityFlags& flags) {
-  pb::SubmitTaskRequest request;
   absl::StatusOr<pb::JobSpec> spec = BuildSpec(flags);
   if (!spec.ok()) return ReportLocalError(spec.status());
-  *request.mutable_spec() = *std::move(spec);
-  request.set_request_id(flags.request_id);
-  pb::Job job;
-  auto context = connection.CallContext();
-  if (grpc::Status s = connection.stub().SubmitTask(context.get(), request, &job); !s.ok()) {
-    return ReportRpcError(s);
-  }
-  if (!flags.follow) {
-    PrintOne(connection.options(), job, [&](std::ostream& out) { out << job.name() << '\n'; });
-    return kExitOk;
-  }
-  if (!connection.options().json()) std::cout << job.name() << " submitted" << std::endl;
-  FollowOptions follow;
-  follow.max_reconnects = flags.max_reconnects;
-  return FollowJob(connection, job.name(), follow);
+  return SubmitJob(connection, *std::move(spec), flags.request_id, flags.follow,
+                   flags.max_reconnects);
 }
 
 int Show(Connection& connection, const SimilarityFlags& flags) {

@@ -134,28 +134,10 @@ absl::StatusOr<pb::JobSpec> BuildSpec(const SubmitFlags& flags) {
 }
 
 int Submit(Connection& connection, const SubmitFlags& flags) {
-  pb::SubmitTaskRequest request;
   absl::StatusOr<pb::JobSpec> spec = BuildSpec(flags);
   if (!spec.ok()) return ReportLocalError(spec.status());
-  *request.mutable_spec() = *std::move(spec);
-  request.set_request_id(flags.request_id);
-  pb::Job job;
-  auto context = connection.CallContext();
-  if (grpc::Status s = connection.stub().SubmitTask(context.get(), request, &job); !s.ok()) {
-    return ReportRpcError(s);
-  }
-  // On stderr, so that scripts reading the job name from stdout still can.
-  for (const std::string& warning : job.warnings()) {
-    std::cerr << "prclient: warning: " << warning << std::endl;
-  }
-  if (!flags.follow) {
-    PrintOne(connection.options(), job, [&](std::ostream& out) { out << job.name() << '\n'; });
-    return kExitOk;
-  }
-  if (!connection.options().json()) std::cout << job.name() << " submitted" << std::endl;
-  FollowOptions follow;
-  follow.max_reconnects = flags.max_reconnects;
-  return FollowJob(connection, job.name(), follow);
+  return SubmitJob(connection, *std::move(spec), flags.request_id, flags.follow,
+                   flags.max_reconnects);
 }
 
 int Watch(Connection& connection, const WatchFlags& flags) {

@@ -4,9 +4,11 @@
 
 #include <iostream>
 #include <memory>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "client/command_util.h"
 #include "client/describe.h"
 #include "client/errors.h"
 #include "client/exit_codes.h"
@@ -104,6 +106,30 @@ int FollowJob(Connection& connection, const std::string& name, const FollowOptio
     PrintJobOutcome(std::cout, job);
   }
   return ExitCodeForJob(job);
+}
+
+int SubmitJob(Connection& connection, policyreuse::v1::JobSpec spec, const std::string& request_id,
+              bool follow, int max_reconnects) {
+  policyreuse::v1::SubmitTaskRequest request;
+  *request.mutable_spec() = std::move(spec);
+  request.set_request_id(request_id);
+  policyreuse::v1::Job job;
+  auto context = connection.CallContext();
+  if (grpc::Status s = connection.stub().SubmitTask(context.get(), request, &job); !s.ok()) {
+    return ReportRpcError(s);
+  }
+  // On stderr, so that scripts reading the job name from stdout still can.
+  for (const std::string& warning : job.warnings()) {
+    std::cerr << "prclient: warning: " << warning << std::endl;
+  }
+  if (!follow) {
+    PrintOne(connection.options(), job, [&](std::ostream& out) { out << job.name() << '\n'; });
+    return kExitOk;
+  }
+  if (!connection.options().json()) std::cout << job.name() << " submitted" << std::endl;
+  FollowOptions options;
+  options.max_reconnects = max_reconnects;
+  return FollowJob(connection, job.name(), options);
 }
 
 }  // namespace prclient

@@ -1,5 +1,5 @@
-// Waiting for a job to end while showing its progress: `watch` and
-// `submit-task --follow`.
+// Waiting for a job to end while showing its progress: `watch`, and
+// submitting one with --follow.
 #ifndef POLICY_REUSE_CLIENT_FOLLOW_H_
 #define POLICY_REUSE_CLIENT_FOLLOW_H_
 
@@ -29,6 +29,13 @@ int ExitCodeForJob(const policyreuse::v1::Job& job);
 // json (no progress then, so stdout stays one JSON document). Returns the
 // exit code: ExitCodeForJob, or 10 + code when an RPC fails.
 int FollowJob(Connection& connection, const std::string& job, const FollowOptions& options);
+
+// Submits `spec` (SubmitTask, with `request_id` for retries) and says the
+// job's warnings on stderr; then prints the job's name (the Job with
+// --output json), or, with `follow`, follows it as FollowJob does. Returns
+// the exit code. `submit-task` and `similarity submit`.
+int SubmitJob(Connection& connection, policyreuse::v1::JobSpec spec, const std::string& request_id,
+              bool follow, int max_reconnects);
 
 }  // namespace prclient
 

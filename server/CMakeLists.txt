@@ -55,6 +55,7 @@ add_library(pr_server
   sqlite_store.cc
   wal_checkpointer.cc
   store.cc
+  stored_inputs.cc
   store_copy.cc
   store_rows.cc
   thread_priority.cc

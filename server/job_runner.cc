@@ -22,6 +22,7 @@
 #include "server/names.h"
 #include "server/policy_message.h"
 #include "server/similarity_job.h"
+#include "server/stored_inputs.h"
 #include "server/validation.h"
 
 namespace policy_reuse::server {
@@ -318,15 +319,8 @@ struct JobInputs {
 };
 
 absl::StatusOr<JobInputs> LoadInputs(Store& store, const pb::JobSpec& spec) {
-  auto domain_id = ParseDomainName("spec.domain", spec.domain());
-  if (!domain_id.ok()) return domain_id.status();
-  auto domain = store.GetDomain(*domain_id);
-  if (!domain.ok()) return domain.status();
-  auto map = GridMap::Parse(domain->map_text());
-  if (!map.ok()) {
-    return absl::DataLossError(
-        absl::StrCat("the stored map of ", spec.domain(), " is damaged: ", map.status().message()));
-  }
+  auto map = LoadDomainMap(store, spec);
+  if (!map.ok()) return map.status();
   auto task = TaskFromProto("spec.task", spec.task(), *map);
   if (!task.ok()) return task.status();
   auto env = Environment::Create(*map, *task);
@@ -334,18 +328,8 @@ absl::StatusOr<JobInputs> LoadInputs(Store& store, const pb::JobSpec& spec) {
   JobInputs inputs;
   inputs.env = std::make_unique<Environment>(*std::move(env));
   for (const std::string& name : spec.candidate_policies()) {
-    auto id = ParsePolicyName("candidate", name);
-    if (!id.ok()) return id.status();
-    auto bytes = store.GetPolicyTable(*id);
-    if (!bytes.ok()) {
-      return absl::Status(bytes.status().code(),
-                          absl::StrCat("candidate ", name, ": ", bytes.status().message()));
-    }
-    auto q = DecodeQTableBinary(*bytes);
-    if (!q.ok()) {
-      return absl::DataLossError(absl::StrCat("the stored Q table of candidate ", name,
-                                              " is damaged: ", q.status().message()));
-    }
+    auto q = LoadPolicyTable(store, name, "candidate");
+    if (!q.ok()) return q.status();
     inputs.candidates.push_back(*std::move(q));
   }
   return inputs;

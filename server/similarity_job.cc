@@ -9,6 +9,7 @@
 #include "common/similarity_matrix.h"
 #include "server/names.h"
 #include "server/similarity_spec.h"
+#include "server/stored_inputs.h"
 #include "server/validation.h"
 
 namespace policy_reuse::server {
@@ -25,15 +26,8 @@ struct SimilarityInputs {
 };
 
 absl::StatusOr<SimilarityInputs> LoadInputs(Store& store, const pb::JobSpec& spec) {
-  auto domain_id = ParseDomainName("spec.domain", spec.domain());
-  if (!domain_id.ok()) return domain_id.status();
-  auto domain = store.GetDomain(*domain_id);
-  if (!domain.ok()) return domain.status();
-  auto map = GridMap::Parse(domain->map_text());
-  if (!map.ok()) {
-    return absl::DataLossError(
-        absl::StrCat("the stored map of ", spec.domain(), " is damaged: ", map.status().message()));
-  }
+  auto map = LoadDomainMap(store, spec);
+  if (!map.ok()) return map.status();
   SimilarityInputs inputs{*std::move(map), {}, {}, {}};
   for (const std::string& name : spec.candidate_policies()) {
     auto id = ParsePolicyName("policy", name);
@@ -45,16 +39,8 @@ absl::StatusOr<SimilarityInputs> LoadInputs(Store& store, const pb::JobSpec& spe
     }
     auto task = TaskFromProto(name, policy->task(), inputs.map);
     if (!task.ok()) return task.status();
-    auto bytes = store.GetPolicyTable(*id);
-    if (!bytes.ok()) {
-      return absl::Status(bytes.status().code(),
-                          absl::StrCat(name, ": ", bytes.status().message()));
-    }
-    auto q = DecodeQTableBinary(*bytes);
-    if (!q.ok()) {
-      return absl::DataLossError(
-          absl::StrCat("the stored Q table of ", name, " is damaged: ", q.status().message()));
-    }
+    auto q = LoadPolicyTable(store, name, "policy");
+    if (!q.ok()) return q.status();
     inputs.tables.push_back(*std::move(q));
     inputs.tasks.push_back(*std::move(task));
     inputs.task_protos.push_back(policy->task());
