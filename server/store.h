@@ -1,7 +1,7 @@
 // The store contract: the persistent state of the service (domains, the
 // policy library, jobs with the queue, every job event), whatever holds it.
 // Two backends implement it with the same semantics, and one contract test
-// suite (tests/store/store_contract_test.cc) runs every test against both:
+// suite (tests/postgres/store_contract_test.cc) runs every test against both:
 //   - SqliteStore (sqlite_store.h): one SQLite file, the embedded default.
 //   - PostgresStore (postgres_store.h): a PostgreSQL database, for a library
 //     shared beyond one machine.
@@ -328,9 +328,11 @@ class Store {
   // --- Moving a library to another store (store_copy.h) ---
   // Rows as stored, and writes that keep a row's id, metadata, checksum and
   // event rows exactly, which the API's operations do not (they name,
-  // number and checksum things themselves). For `prserver copy`, which runs
-  // with no prserver on either database (each Open holds its database), so
-  // no job moves meanwhile. The same error codes as above.
+  // number and checksum things themselves). For `prserver copy`, which must
+  // run with no prserver on either database, so that no job moves meanwhile:
+  // a SQLite file's lock refuses a running server, but nothing keeps
+  // PostgreSQL replicas out (they share a database by design), so stopping
+  // them is the operator's part. The same error codes as above.
 
   // A job's row as stored.
   struct JobRecord {
