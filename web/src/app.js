@@ -58,12 +58,13 @@ const METHODS = { REUSE_METHOD_TABLE2: 'Policy Reuse (Table 2)', REUSE_METHOD_PR
   REUSE_METHOD_BANDIT: 'successive halving + PRQ', REUSE_METHOD_SCRATCH: 'from scratch' };
 function method(spec) {
   if (!spec) return '';
-  if (spec.similarity) return `similarity matrix, ${(spec.candidatePolicies || []).length} policies`;
+  if (spec.similarity) return `similarity matrix, ${plural((spec.candidatePolicies || []).length, 'policy', 'policies')}`;
   if (spec.fromScratch && (!spec.method || spec.method === 'REUSE_METHOD_UNSPECIFIED')) return 'from scratch';
   const name = METHODS[spec.method] || 'Policy Reuse';
   const n = (spec.candidatePolicies || []).length;
-  return n && spec.method !== 'REUSE_METHOD_SCRATCH' ? `${name}, ${n} candidates` : name;
+  return n && spec.method !== 'REUSE_METHOD_SCRATCH' ? `${name}, ${plural(n, 'candidate', 'candidates')}` : name;
 }
+function plural(n, one, many) { return `${n} ${n === 1 ? one : many}`; }
 function progressCell(job) {
   const p = job.progress || {};
   const pct = p.trialsTotal ? Math.round((100 * p.trialsDone) / p.trialsTotal) : 0;
