@@ -93,6 +93,11 @@ uint32_t QTableChecksum(absl::string_view binary) {
   return Crc32(binary.substr(0, binary.size() - 4));
 }
 
+uint32_t QTableChecksumTrailer(absl::string_view binary) {
+  if (binary.size() < 4) return 0;
+  return GetU32(binary, binary.size() - 4);
+}
+
 std::string EncodeQTableBinary(const QTable& q) {
   std::string out(kMagic, 4);
   out.reserve(kHeaderBytes + q.values().size() * 8 + 4);

@@ -43,6 +43,10 @@ uint32_t Crc32(absl::string_view bytes);
 // that differ in any value have different checksums but for CRC collisions.
 // 0 for input shorter than a trailer.
 uint32_t QTableChecksum(absl::string_view binary);
+// The checksum `binary` carries in its trailer: for bytes EncodeQTableBinary
+// wrote (or that DecodeQTableBinary accepted), QTableChecksum's value, read
+// without a pass over the table. 0 for input shorter than a trailer.
+uint32_t QTableChecksumTrailer(absl::string_view binary);
 
 }  // namespace policy_reuse
 

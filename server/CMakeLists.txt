@@ -41,6 +41,7 @@ add_library(pr_server
   names.cc
   parse_error_interceptor.cc
   policy_message.cc
+  policy_table_cache.cc
   policy_upload.cc
   quote.cc
   reflection_service.cc

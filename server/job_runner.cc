@@ -315,10 +315,11 @@ pb::LibraryDecision ToProto(const LibraryDecision& d, const pb::JobSpec& spec) {
 // Everything a job needs from the store, loaded up front.
 struct JobInputs {
   std::unique_ptr<Environment> env;
-  std::vector<QTable> candidates;
+  std::vector<std::shared_ptr<const QTable>> candidates;
 };
 
-absl::StatusOr<JobInputs> LoadInputs(Store& store, const pb::JobSpec& spec) {
+absl::StatusOr<JobInputs> LoadInputs(Store& store, PolicyTableCache& tables,
+                                     const pb::JobSpec& spec) {
   auto map = LoadDomainMap(store, spec);
   if (!map.ok()) return map.status();
   auto task = TaskFromProto("spec.task", spec.task(), *map);
@@ -328,7 +329,7 @@ absl::StatusOr<JobInputs> LoadInputs(Store& store, const pb::JobSpec& spec) {
   JobInputs inputs;
   inputs.env = std::make_unique<Environment>(*std::move(env));
   for (const std::string& name : spec.candidate_policies()) {
-    auto q = LoadPolicyTable(store, name, "candidate");
+    auto q = LoadPolicyTable(store, tables, name, "candidate");
     if (!q.ok()) return q.status();
     inputs.candidates.push_back(*std::move(q));
   }
@@ -337,15 +338,16 @@ absl::StatusOr<JobInputs> LoadInputs(Store& store, const pb::JobSpec& spec) {
 
 }  // namespace
 
-void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, JobControl& control,
-            const RunnerOptions& options) {
+void RunJob(Store& store, StreamRegistry& streams, PolicyTableCache& tables,
+            Store::ClaimedJob claimed, JobControl& control, const RunnerOptions& options) {
   pb::Job job = std::move(claimed.job);
   auto id = ParseJobName("name", job.name());
   if (!id.ok()) return;
   const pb::JobSpec& spec = job.spec();
   const bool similarity = spec.has_similarity();
   // A similarity job loads its own (similarity_job.h).
-  auto inputs = similarity ? absl::StatusOr<JobInputs>(JobInputs{}) : LoadInputs(store, spec);
+  auto inputs =
+      similarity ? absl::StatusOr<JobInputs>(JobInputs{}) : LoadInputs(store, tables, spec);
   const PolicyReuseConfig config = PolicyReuseConfigOf(spec);
   // Only table2 and scratch take checkpoints (prq, bandit and similarity
   // jobs start over).
@@ -423,7 +425,7 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
   };
 
   if (similarity) {
-    const SimilarityRunEnd run = MeasureSimilarity(store, job, sink, control);
+    const SimilarityRunEnd run = MeasureSimilarity(store, tables, job, sink, control);
     switch (run.kind) {
       case SimilarityRunEnd::kSucceeded:
         end(pb::JOB_STATE_SUCCEEDED, absl::OkStatus(), nullptr, nullptr);
@@ -446,7 +448,7 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
     end(pb::JOB_STATE_FAILED, inputs.status(), nullptr, nullptr);
   } else {
     std::vector<const QTable*> candidates;
-    for (const QTable& q : inputs->candidates) candidates.push_back(&q);
+    for (const auto& q : inputs->candidates) candidates.push_back(q.get());
     const int n = static_cast<int>(candidates.size());
     if (resume) {
       *job.mutable_result() = resume->stored.result();

@@ -40,6 +40,7 @@
 #include "absl/time/time.h"
 #include "server/event_sink.h"
 #include "server/job_stream.h"
+#include "server/policy_table_cache.h"
 #include "server/store.h"
 
 namespace policy_reuse::server {
@@ -62,6 +63,8 @@ struct RunnerOptions {
   int checkpoint_trials = 20000;
   absl::Duration checkpoint_interval = absl::Seconds(10);
   EventSinkOptions events;
+  // Decoded candidate tables kept between jobs (policy_table_cache.h).
+  int64_t policy_cache_bytes = kDefaultPolicyCacheBytes;
 };
 
 // Greedy trials run on a finished policy to measure its gain.
@@ -71,8 +74,9 @@ inline constexpr int kPolicyTestTrials = 1000;
 // stops, or its lease is lost (a stale run writes nothing and stops). A run
 // that stops without ending the job leaves the job's stream in `streams`
 // for its watchers: the job goes on after a restart or on another replica.
-void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, JobControl& control,
-            const RunnerOptions& options);
+// The job's policies are read through `tables`.
+void RunJob(Store& store, StreamRegistry& streams, PolicyTableCache& tables,
+            Store::ClaimedJob claimed, JobControl& control, const RunnerOptions& options);
 
 }  // namespace policy_reuse::server
 

@@ -124,6 +124,8 @@ ABSL_FLAG(double, lease_seconds, absl::ToDoubleSeconds(policy_reuse::server::kDe
           "jobs to the others this long after its last renewal.");
 ABSL_FLAG(int, checkpoint_trials, policy_reuse::server::RunnerOptions{}.checkpoint_trials,
           "A running job stores a checkpoint at most this many trials after the last one.");
+ABSL_FLAG(int64_t, policy_cache_bytes, policy_reuse::server::kDefaultPolicyCacheBytes,
+          "Most bytes of decoded policy tables kept for the jobs that reuse them; 0 keeps none.");
 ABSL_FLAG(absl::Duration, checkpoint_interval,
           policy_reuse::server::RunnerOptions{}.checkpoint_interval,
           "... or at most this long after it (e.g. 10s).");
@@ -248,8 +250,11 @@ int main(int argc, char** argv) {
     return Fail("--worker_nice must be between 0 and 19");
   scheduling.runner.checkpoint_trials = absl::GetFlag(FLAGS_checkpoint_trials);
   scheduling.runner.checkpoint_interval = absl::GetFlag(FLAGS_checkpoint_interval);
+  scheduling.runner.policy_cache_bytes = absl::GetFlag(FLAGS_policy_cache_bytes);
   if (scheduling.runner.checkpoint_trials < 1)
     return Fail("--checkpoint_trials must be at least 1");
+  if (scheduling.runner.policy_cache_bytes < 0)
+    return Fail("--policy_cache_bytes must be at least 0");
   Scheduler scheduler(**store, streams, scheduling);
   // Interrupted jobs are re-queued and the queue loaded before any RPC is
   // served, so no submission can race the recovery.

@@ -26,7 +26,9 @@ pb::Policy NewPolicyMessage(const PolicyDescription& description, const QTable& 
   *policy.mutable_labels() = description.labels;
   policy.set_measured_gain(measured_gain);
   policy.set_num_states(q.num_states());
-  policy.set_checksum(QTableChecksum(q_binary));
+  // q_binary is an encoding of q, so its trailer is its checksum (the store
+  // computes its own from the bytes it stores, in any case).
+  policy.set_checksum(QTableChecksumTrailer(q_binary));
   *policy.mutable_create_time() = Now();
   return policy;
 }

@@ -29,7 +29,11 @@ std::string MakeOwnerId() {
 }  // namespace
 
 Scheduler::Scheduler(Store& store, StreamRegistry& streams, SchedulerOptions options)
-    : store_(store), streams_(streams), options_(options), owner_(MakeOwnerId()) {}
+    : store_(store),
+      streams_(streams),
+      options_(options),
+      owner_(MakeOwnerId()),
+      tables_(options_.runner.policy_cache_bytes) {}
 
 absl::Status Scheduler::Start() {
   if (store_.shared()) {
@@ -177,7 +181,7 @@ void Scheduler::WorkerLoop() {
     auto claimed = store_.ClaimJob(id, owner_);
     bool retry = false;
     if (claimed.ok()) {
-      RunJob(store_, streams_, *std::move(claimed), *control, options_.runner);
+      RunJob(store_, streams_, tables_, *std::move(claimed), *control, options_.runner);
     } else if (absl::IsFailedPrecondition(claimed.status()) || absl::IsDataLoss(claimed.status()) ||
                absl::IsNotFound(claimed.status())) {
       // Cancelled or deleted between queue and claim, or marked damaged:

@@ -134,6 +134,8 @@ class Scheduler {
   // submission here, a change elsewhere); idle workers wait for it to move.
   uint64_t work_signal_ ABSL_GUARDED_BY(mu_) = 0;
   bool workers_done_ ABSL_GUARDED_BY(mu_) = false;  // Stops the heartbeat.
+  // The candidates' decoded tables, shared by the workers' jobs.
+  PolicyTableCache tables_;
   std::vector<std::thread> workers_;
   std::thread heartbeat_;
   std::thread feed_;

@@ -66,7 +66,7 @@ void Scheduler::SharedWorkerLoop() {
       running.lease = lease;
       running.renewed = absl::Now();
     }
-    RunJob(store_, streams_, std::move(job), *control, options_.runner);
+    RunJob(store_, streams_, tables_, std::move(job), *control, options_.runner);
     {
       // Another worker here may have reclaimed the job after this run lost
       // its lease: that run's entry stays.

@@ -20,12 +20,13 @@ SimilarityRunEnd Failed(absl::Status s) { return {SimilarityRunEnd::kFailed, std
 // The domain's map and every policy's table and task, in spec order.
 struct SimilarityInputs {
   GridMap map;
-  std::vector<QTable> tables;
+  std::vector<std::shared_ptr<const QTable>> tables;
   std::vector<Task> tasks;
   std::vector<pb::Task> task_protos;
 };
 
-absl::StatusOr<SimilarityInputs> LoadInputs(Store& store, const pb::JobSpec& spec) {
+absl::StatusOr<SimilarityInputs> LoadInputs(Store& store, PolicyTableCache& tables,
+                                            const pb::JobSpec& spec) {
   auto map = LoadDomainMap(store, spec);
   if (!map.ok()) return map.status();
   SimilarityInputs inputs{*std::move(map), {}, {}, {}};
@@ -39,7 +40,7 @@ absl::StatusOr<SimilarityInputs> LoadInputs(Store& store, const pb::JobSpec& spe
     }
     auto task = TaskFromProto(name, policy->task(), inputs.map);
     if (!task.ok()) return task.status();
-    auto q = LoadPolicyTable(store, name, "policy");
+    auto q = LoadPolicyTable(store, tables, name, "policy", &*policy);
     if (!q.ok()) return q.status();
     inputs.tables.push_back(*std::move(q));
     inputs.tasks.push_back(*std::move(task));
@@ -50,13 +51,13 @@ absl::StatusOr<SimilarityInputs> LoadInputs(Store& store, const pb::JobSpec& spe
 
 }  // namespace
 
-SimilarityRunEnd MeasureSimilarity(Store& store, pb::Job& job, EventSink& sink,
-                                   const JobControl& control) {
+SimilarityRunEnd MeasureSimilarity(Store& store, PolicyTableCache& tables, pb::Job& job,
+                                   EventSink& sink, const JobControl& control) {
   const pb::JobSpec& spec = job.spec();
-  auto inputs = LoadInputs(store, spec);
+  auto inputs = LoadInputs(store, tables, spec);
   if (!inputs.ok()) return Failed(inputs.status());
   std::vector<const QTable*> policies;
-  for (const QTable& q : inputs->tables) policies.push_back(&q);
+  for (const auto& q : inputs->tables) policies.push_back(q.get());
   const SimilarityMatrixConfig config = SimilarityConfigOf(spec);
   auto run = SimilarityMatrixRun::Create(inputs->map, inputs->tasks, policies, config);
   if (!run.ok()) return Failed(run.status());

@@ -11,8 +11,9 @@
 // runs * trials trials (1000 by default, milliseconds), so little is redone.
 // Cancellation, a server stop and a lost lease are checked between entries.
 //
-// Thread safety: runs on the job's thread, on one core; `store`, `job` and
-// `sink` are borrowed for the call.
+// Thread safety: runs on the job's thread, on one core; `store`, `tables`
+// (which the policies are read through), `job` and `sink` are borrowed for
+// the call.
 #ifndef POLICY_REUSE_SERVER_SIMILARITY_JOB_H_
 #define POLICY_REUSE_SERVER_SIMILARITY_JOB_H_
 
@@ -20,6 +21,7 @@
 #include "policyreuse/v1/policy_reuse.pb.h"
 #include "server/event_sink.h"
 #include "server/job_runner.h"
+#include "server/policy_table_cache.h"
 #include "server/store.h"
 
 namespace policy_reuse::server {
@@ -35,8 +37,8 @@ struct SimilarityRunEnd {
   absl::Status error;
 };
 
-SimilarityRunEnd MeasureSimilarity(Store& store, pb::Job& job, EventSink& sink,
-                                   const JobControl& control);
+SimilarityRunEnd MeasureSimilarity(Store& store, PolicyTableCache& tables, pb::Job& job,
+                                   EventSink& sink, const JobControl& control);
 
 }  // namespace policy_reuse::server
 

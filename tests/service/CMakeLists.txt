@@ -37,6 +37,7 @@ add_executable(pr_server_unit_tests
   job_stream_test.cc
   library_jobs_test.cc
   names_test.cc
+  policy_table_cache_test.cc
   server_process.cc
   store_lifecycle_test.cc
   wal_checkpointer_test.cc
