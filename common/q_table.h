@@ -6,6 +6,7 @@
 #ifndef POLICY_REUSE_COMMON_Q_TABLE_H_
 #define POLICY_REUSE_COMMON_Q_TABLE_H_
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -27,6 +28,8 @@ class QTable {
   const std::vector<double>& values() const { return values_; }
   std::vector<double>& mutable_values() { return values_; }
 
+  // These three run on every step of every trial; they are defined below,
+  // in the header, so that the trial loop inlines them.
   double MaxValue(int state) const;
 
   // Bit a is set when action a attains the maximum of Q(state, .).
@@ -50,9 +53,42 @@ class QTable {
   std::vector<double> values_;
 };
 
+namespace q_table_internal {
+// Bit counts and lowest bits of 4-bit masks: tables, since without -mpopcnt
+// std::popcount is a library call on this hot path.
+inline constexpr uint8_t kMaskCount[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+inline constexpr uint8_t kMaskLowest[16] = {0, 0, 1, 0, 2, 0, 1, 0, 3, 0, 1, 0, 2, 0, 1, 0};
+// One of the `count` (> 1) actions set in `mask`, uniformly: a draw.
+Action PickAmongTies(uint8_t mask, int count, Rng& rng);
+}  // namespace q_table_internal
+
 // A uniformly random action among those whose bit is set in `mask` (all
-// four when `mask` is zero).
-Action ActionFromMask(uint8_t mask, Rng& rng);
+// four when `mask` is zero). A single action costs no draw.
+inline Action ActionFromMask(uint8_t mask, Rng& rng) {
+  if (mask == 0) mask = 0xF;  // Only NaN rows give no maximum; treat them as all ties.
+  const int count = q_table_internal::kMaskCount[mask & 0xF];
+  if (count == 1) return static_cast<Action>(q_table_internal::kMaskLowest[mask & 0xF]);
+  return q_table_internal::PickAmongTies(mask, count, rng);
+}
+
+inline double QTable::MaxValue(int state) const {
+  const double* row = &values_[Offset(state, 0)];
+  return std::max(std::max(row[0], row[1]), std::max(row[2], row[3]));
+}
+
+inline uint8_t QTable::GreedyMask(int state) const {
+  const double* row = &values_[Offset(state, 0)];
+  const double best = std::max(std::max(row[0], row[1]), std::max(row[2], row[3]));
+  uint8_t mask = 0;
+  for (int a = 0; a < kNumActions; ++a) {
+    if (row[a] == best) mask |= static_cast<uint8_t>(1u << a);
+  }
+  return mask;
+}
+
+inline Action QTable::GreedyAction(int state, Rng& rng) const {
+  return ActionFromMask(GreedyMask(state), rng);
+}
 
 }  // namespace policy_reuse
 
