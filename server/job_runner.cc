@@ -370,6 +370,20 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
                  resume ? resume->stored.sequence() + 1 : kFirstRunEvent, claimed.last_sequence,
                  options.events);
 
+  // On a shared store, a read or write that could not reach the database
+  // for the whole retry window (it is down, or this replica is cut off from
+  // it) stops the run without ending the job: once its lease expires, a
+  // replica that reaches the database resumes it from its checkpoint.
+  // Ending it FAILED would lose an accepted job to an outage. (One server's
+  // SQLite file has no one else to resume it, so there it ends FAILED.)
+  const auto left_for_later = [&](const absl::Status& s) {
+    if (!store.shared() || !absl::IsUnavailable(s)) return false;
+    LogWarning(absl::StrCat(job.name(), ": the database is out of reach (", s.message(),
+                            "); its run here stops, and a replica resumes it from its checkpoint "
+                            "once its lease expires"));
+    return true;
+  };
+
   // Ends the job; falls back to CANCELLED when a cancel was requested
   // meanwhile and to FAILED when the policy's id is taken, and retries what
   // may pass (a busy or full disk). A job whose end cannot be stored stays
@@ -437,13 +451,14 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
       case SimilarityRunEnd::kFailed:
         if (absl::IsAborted(run.error)) {
           LogWarning(absl::StrCat(job.name(), ": stale run stops: ", run.error.message()));
-        } else {
+        } else if (!left_for_later(run.error)) {
           end(pb::JOB_STATE_FAILED, run.error, nullptr, nullptr);
         }
         break;
     }
   } else if (!inputs.ok()) {
-    end(pb::JOB_STATE_FAILED, inputs.status(), nullptr, nullptr);
+    if (!left_for_later(inputs.status()))
+      end(pb::JOB_STATE_FAILED, inputs.status(), nullptr, nullptr);
   } else {
     std::vector<const QTable*> candidates;
     for (const QTable& q : inputs->candidates) candidates.push_back(&q);
@@ -493,7 +508,7 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
       const absl::Status& s = result.ok() ? observer.error() : result.status();
       if (absl::IsAborted(s)) {
         LogWarning(absl::StrCat(job.name(), ": stale run stops: ", s.message()));
-      } else {
+      } else if (!left_for_later(s)) {
         end(pb::JOB_STATE_FAILED, s, nullptr, nullptr);
       }
     } else if (observer.cancelled()) {

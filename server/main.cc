@@ -122,6 +122,10 @@ ABSL_FLAG(double, lease_seconds, absl::ToDoubleSeconds(policy_reuse::server::kDe
           "PostgreSQL replicas: how long a replica's claim on a running job holds without a "
           "renewal (its heartbeat renews it every third of this); a replica that dies loses its "
           "jobs to the others this long after its last renewal.");
+ABSL_FLAG(double, pg_retry_seconds,
+          absl::ToDoubleSeconds(policy_reuse::server::PostgresOptions{}.retry_window),
+          "PostgreSQL: how long a transaction is tried again while the database cannot be "
+          "reached (a restart) before the call fails UNAVAILABLE.");
 ABSL_FLAG(int, checkpoint_trials, policy_reuse::server::RunnerOptions{}.checkpoint_trials,
           "A running job stores a checkpoint at most this many trials after the last one.");
 ABSL_FLAG(absl::Duration, checkpoint_interval,
@@ -183,6 +187,11 @@ int main(int argc, char** argv) {
     return Fail("--lease_seconds must be between 0.3 and 86400");
   }
   store_options.lease = absl::Seconds(lease_seconds);
+  const double retry_seconds = absl::GetFlag(FLAGS_pg_retry_seconds);
+  if (!(retry_seconds >= 0 && retry_seconds <= 3600)) {
+    return Fail("--pg_retry_seconds must be between 0 and 3600");
+  }
+  store_options.postgres.retry_window = absl::Seconds(retry_seconds);
   if (store_options.postgres.max_connections < 1)
     return Fail("--pg_connections must be at least 1");
   if (absl::GetFlag(FLAGS_durability) == "full") {

@@ -109,10 +109,6 @@ static_assert(std::size(kMigrations) == kPostgresSchemaVersion);
 // payload: "id state cancel_requested last_sequence owner".
 constexpr char kChangeChannel[] = "prserver_job_changes";
 
-// How long a transaction is tried again after serialization failures,
-// deadlocks or broken connections before UNAVAILABLE.
-constexpr absl::Duration kRetryWindow = absl::Seconds(10);
-
 pqxx::binarystring Bytes(const std::string& bytes) {
   return pqxx::binarystring(bytes.data(), bytes.size());
 }
@@ -644,7 +640,7 @@ void PostgresStore::Release(std::unique_ptr<pqxx::connection> conn) {
 
 absl::Status PostgresStore::Run(Isolation isolation, const Body& body,
                                 const CommitCheck* committed) {
-  const absl::Time deadline = absl::Now() + kRetryWindow;
+  const absl::Time deadline = absl::Now() + options_.retry_window;
   absl::BitGen random;
   bool in_doubt = false;  // The last attempt's COMMIT may have happened.
   for (int attempt = 1;; ++attempt) {

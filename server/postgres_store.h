@@ -25,9 +25,11 @@
 // A serialization failure or deadlock reported by PostgreSQL runs the
 // transaction again (with a short random backoff), as does a connection
 // found broken before COMMIT (a database restart: the pool reconnects);
-// a caller sees UNAVAILABLE only when that keeps failing. A connection lost
-// during COMMIT is UNAVAILABLE at once: the write may or may not have been
-// committed.
+// a caller sees UNAVAILABLE only when that keeps failing for
+// PostgresOptions.retry_window (--pg_retry_seconds, 10 s). A connection lost
+// during COMMIT is UNAVAILABLE at once (the write may or may not have been
+// committed) unless the method can tell by reading back, which the job
+// transitions do.
 //
 // Replicas: any number of prservers may share one database (shared() is
 // true; see store.h, Leases). A claim or a renewal sets the lease's expiry,

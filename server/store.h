@@ -123,6 +123,11 @@ struct PostgresOptions {
   // Sets synchronous_commit = on for this server's sessions (--durability
   // full); otherwise the database's own setting holds.
   bool synchronous_commit = false;
+  // How long a transaction is tried again while the database cannot be
+  // reached (a restart, a crash) or reports a serialization failure, before
+  // the call fails UNAVAILABLE. Long enough to ride out a restart; a call
+  // made while the database stays down waits this long for its answer.
+  absl::Duration retry_window = absl::Seconds(10);
 };
 
 // How long a lease holds a job for its owner without a renewal, by default

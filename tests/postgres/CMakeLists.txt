@@ -40,6 +40,8 @@ add_executable(pr_replicas_tests
 )
 target_link_libraries(pr_replicas_tests PRIVATE pr_core pr_proto pr_test_support
   pr_pg_test_cluster GTest::gtest_main GTest::gmock)
+target_compile_definitions(pr_replicas_tests PRIVATE
+  PR_PG_CLUSTER_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/pg_cluster.sh")
 add_dependencies(pr_replicas_tests prserver)
 gtest_discover_tests(pr_replicas_tests DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED postgres LABELS service)

@@ -9,6 +9,10 @@
 #                                   STATE_DIR/pgpass the password (scram).
 #   pg_cluster.sh restart STATE_DIR pg_ctl restart -m fast: every session
 #                                   ends, as in a database restart.
+#   pg_cluster.sh down STATE_DIR    pg_ctl stop -m immediate: the server
+#                                   dies as in a crash (no checkpoint,
+#                                   crash recovery at the next start).
+#   pg_cluster.sh up STATE_DIR      starts it again, on the same port.
 #   pg_cluster.sh stop STATE_DIR    pg_ctl stop, and the temp dir removed.
 #
 # initdb refuses to run as root, so as root the cluster is the postgres
@@ -17,8 +21,8 @@
 # STATE_DIR/missing and succeeds (the tests then skip, saying why) unless
 # CI=true, where that is a failure.
 set -euo pipefail
-cmd=${1:?usage: pg_cluster.sh start|restart|stop STATE_DIR}
-state=${2:?usage: pg_cluster.sh start|restart|stop STATE_DIR}
+cmd=${1:?usage: pg_cluster.sh start|restart|down|up|stop STATE_DIR}
+state=${2:?usage: pg_cluster.sh start|restart|down|up|stop STATE_DIR}
 
 find_bindir() {
   local d
@@ -41,7 +45,13 @@ stop() {
   bindir=$(cat "$state/bindir")
   "${as_postgres[@]}" "$bindir/pg_ctl" -D "$data/db" -m fast -w stop >/dev/null 2>&1 || true
   rm -rf "$data"
-  rm -f "$state/datadir" "$state/uri"
+  rm -f "$state/datadir" "$state/uri" "$state/options"
+}
+
+# Starts the cluster of $data with the options in $1; fails quietly.
+start_with() {
+  "${as_postgres[@]}" "$bindir/pg_ctl" -D "$data/db" -l "$data/server.log" -w -t 60 -o "$1" \
+    start >/dev/null
 }
 
 case $cmd in
@@ -74,9 +84,9 @@ case $cmd in
     started=0
     for attempt in 1 2 3 4 5; do
       port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-      if "${as_postgres[@]}" "$bindir/pg_ctl" -D "$data/db" -l "$data/server.log" -w -t 60 \
-        -o "-p $port -c listen_addresses=127.0.0.1 -c unix_socket_directories=$data -c fsync=off -c synchronous_commit=off -c full_page_writes=off -c max_connections=300" \
-        start >/dev/null; then
+      options="-p $port -c listen_addresses=127.0.0.1 -c unix_socket_directories=$data -c fsync=off -c synchronous_commit=off -c full_page_writes=off -c max_connections=300"
+      if start_with "$options"; then
+        echo "$options" >"$state/options"
         started=1
         break
       fi
@@ -100,12 +110,28 @@ case $cmd in
       restart >/dev/null
     echo "pg_cluster: restarted"
     ;;
+  down)
+    data=$(cat "$state/datadir")
+    bindir=$(cat "$state/bindir")
+    "${as_postgres[@]}" "$bindir/pg_ctl" -D "$data/db" -m immediate -w -t 60 stop >/dev/null
+    echo "pg_cluster: down (immediate stop)"
+    ;;
+  up)
+    data=$(cat "$state/datadir")
+    bindir=$(cat "$state/bindir")
+    start_with "$(cat "$state/options")" || {
+      echo "pg_cluster: PostgreSQL did not start again; its log:" >&2
+      tail -n 30 "$data/server.log" >&2 || true
+      exit 1
+    }
+    echo "pg_cluster: up"
+    ;;
   stop)
     stop
     echo "pg_cluster: stopped"
     ;;
   *)
-    echo "usage: pg_cluster.sh start|restart|stop STATE_DIR" >&2
+    echo "usage: pg_cluster.sh start|restart|down|up|stop STATE_DIR" >&2
     exit 2
     ;;
 esac

@@ -4,10 +4,15 @@
 // its jobs to the others after its lease, and they finish with what an
 // uninterrupted run learns; a watcher on one replica follows a job running
 // on another, every event, across the kill; a cancel sent to a third
-// replica stops a job running on another.
+// replica stops a job running on another; and the database itself
+// restarted and crashed under running replicas loses nothing.
 #include <signal.h>
 
 #include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
 #include <map>
 #include <memory>
 #include <set>
@@ -19,6 +24,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
+#include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
@@ -265,6 +271,273 @@ TEST_F(ReplicasTest, ACancelSentToAThirdReplicaStopsAJobRunningOnAnother) {
   pb::Policy policy;
   EXPECT_EQ(stubs_[runner]->GetPolicy(&get_context, get, &policy).error_code(),
             grpc::StatusCode::NOT_FOUND);
+}
+
+// A watcher as a client writes one: it follows the job to its end, and
+// when a stream breaks it watches again from the last event it got.
+struct Followed {
+  std::vector<pb::JobEvent> events;
+  int reconnects = 0;
+  std::string breaks;  // How each broken stream ended.
+};
+
+bool EndsTheJob(const pb::JobEvent& e) {
+  return e.has_state_change() && (e.state_change().state() == pb::JOB_STATE_SUCCEEDED ||
+                                  e.state_change().state() == pb::JOB_STATE_FAILED ||
+                                  e.state_change().state() == pb::JOB_STATE_CANCELLED);
+}
+
+Followed Follow(pb::PolicyReuse::Stub& stub, const std::string& job) {
+  Followed out;
+  const absl::Time deadline = absl::Now() + absl::Seconds(60);
+  while (absl::Now() < deadline) {
+    const int64_t after = out.events.empty() ? 0 : out.events.back().sequence();
+    WatchResult w = Watch(stub, job, after);
+    out.events.insert(out.events.end(), w.events.begin(), w.events.end());
+    if (!out.events.empty() && EndsTheJob(out.events.back())) return out;
+    ++out.reconnects;
+    absl::StrAppend(&out.breaks, out.breaks.empty() ? "" : "; ", w.status.error_code(), " ",
+                    w.status.error_message());
+    absl::SleepFor(absl::Milliseconds(100));
+  }
+  ADD_FAILURE() << job << ": no end within 60 s";
+  return out;
+}
+
+// The rank of a state in the lifecycle's order, which a job only climbs
+// (a reclaim is RUNNING -> RUNNING, in one transaction).
+int Rank(pb::JobState state) {
+  switch (state) {
+    case pb::JOB_STATE_UNSPECIFIED:  // Not seen yet.
+      return 0;
+    case pb::JOB_STATE_QUEUED:
+      return 1;
+    case pb::JOB_STATE_RUNNING:
+      return 2;
+    default:
+      return 3;
+  }
+}
+
+// Three replicas on a cluster of their own, which the test restarts and
+// crashes (the shared cluster serves other tests at the same time). Short
+// leases, and a short retry window so that a call during the outage
+// answers within a second.
+class ReplicasRestartTest : public ReplicasTest {
+ protected:
+  void SetUp() override {
+    PR_REQUIRE_POSTGRES(shared);
+    state_ = dir_.path() + "/cluster";
+    ASSERT_EQ(Cluster("start"), 0);
+    std::ifstream in(state_ + "/uri");
+    std::string uri;
+    ASSERT_TRUE(std::getline(in, uri));
+    setenv("PGPASSFILE", (state_ + "/pgpass").c_str(), 1);
+    pg_ = PgDatabase::Create(uri);
+    for (int i = 0; i < kReplicas; ++i) {
+      PrserverOptions options;
+      options.db_path = dir_.path() + "/replica" + std::to_string(i);
+      options.flags = {"--db=" + pg_->uri(), "--workers=1", kLeaseFlag, "--checkpoint_trials=500",
+                       "--pg_retry_seconds=1", "--log_level=info",
+                       // The cluster runs with synchronous_commit off, whose
+                       // crash loses the last commits: on for prserver.
+                       "--durability=full"};
+      options.log_to_file = true;
+      replicas_.push_back(std::make_unique<PrserverProcess>(options));
+      const absl::Status started = replicas_.back()->Start();
+      ASSERT_TRUE(started.ok()) << started;
+      stubs_.push_back(replicas_.back()->NewStub());
+    }
+  }
+  void TearDown() override {
+    if (HasFailure()) {
+      for (int i = 0; i < static_cast<int>(replicas_.size()); ++i) {
+        std::cerr << "--- replica " << i << " (pid " << replicas_[i]->pid() << "), its log's end:\n"
+                  << replicas_[i]->LogTail(8000) << "\n";
+      }
+    }
+    ReplicasTest::TearDown();
+    if (!state_.empty()) Cluster("stop");
+  }
+  int Cluster(const std::string& command) {
+    const std::string line =
+        "bash " PR_PG_CLUSTER_SCRIPT " " + command + " " + state_ + " >/dev/null";
+    return std::system(line.c_str());
+  }
+  // trials_done of `job`, or -1 when it cannot be read.
+  int TrialsDone(const std::string& job) {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    pb::GetJobRequest request;
+    request.set_name(job);
+    pb::Job now;
+    if (!stubs_[0]->GetJob(&context, request, &now).ok()) return -1;
+    return IsEnded(now) ? -2 : now.progress().trials_done();
+  }
+
+  std::string state_;
+};
+
+TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNoResult) {
+  constexpr int kJobs = 3;
+  constexpr int kTrials = 6000;
+  // The uninterrupted runs, on a server of its own, at the same time.
+  PrserverProcess single({.db_path = dir_.path() + "/single.db", .flags = {"--workers=3"}});
+  ASSERT_TRUE(single.Start().ok());
+  auto single_stub = single.NewStub();
+  ImportOfficeLibrary(*single_stub);
+  ImportOfficeLibrary(*stubs_[0]);
+  std::vector<std::string> jobs;
+  std::vector<std::string> twins;
+  for (int i = 0; i < kJobs; ++i) {
+    twins.push_back(
+        Submit(*single_stub, SlowSpec(kTrials, 61 + i, absl::StrCat("twin", i))).name());
+    jobs.push_back(Submit(*stubs_[i], SlowSpec(kTrials, 61 + i, absl::StrCat("job", i))).name());
+  }
+  // A watcher of each job on a replica it was not submitted to, from its
+  // first event to its end, across both outages.
+  std::vector<Followed> followed(kJobs);
+  std::vector<std::thread> watchers;
+  for (int i = 0; i < kJobs; ++i) {
+    watchers.emplace_back([&, i] { followed[i] = Follow(*stubs_[(i + 1) % kReplicas], jobs[i]); });
+  }
+  // Every change a client can see only moves forwards: state, progress,
+  // last event.
+  std::atomic<bool> done{false};
+  absl::Mutex backwards_mu;
+  std::vector<std::string> backwards;
+  std::thread observer([&] {
+    std::vector<pb::Job> seen(kJobs);
+    while (!done.load()) {
+      for (int i = 0; i < kJobs; ++i) {
+        grpc::ClientContext context;
+        context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+        pb::GetJobRequest request;
+        request.set_name(jobs[i]);
+        pb::Job now;
+        if (!stubs_[i % kReplicas]->GetJob(&context, request, &now).ok()) continue;
+        const pb::Job& before = seen[i];
+        if (Rank(now.state()) < Rank(before.state()) ||
+            now.progress().trials_done() < before.progress().trials_done() ||
+            now.last_sequence() < before.last_sequence()) {
+          absl::MutexLock lock(&backwards_mu);
+          backwards.push_back(absl::StrCat(jobs[i], ": ", before.ShortDebugString(), " -> ",
+                                           now.ShortDebugString()));
+        }
+        seen[i] = now;
+      }
+      absl::SleepFor(absl::Milliseconds(20));
+    }
+  });
+  const absl::Time start = absl::Now();
+  const auto mark = [&](const char* what) {
+    std::cerr << absl::FormatDuration(absl::Now() - start) << ": " << what << "\n";
+  };
+  for (const std::string& job : jobs) ASSERT_GE(AwaitRunning(job, 300), 0);
+  mark("all running");
+
+  // 1. A restart: every session ends, the server is back within a second.
+  std::vector<int> at_restart;
+  for (const std::string& job : jobs) at_restart.push_back(TrialsDone(job));
+  ASSERT_EQ(Cluster("restart"), 0);
+  // Each job goes on past where it was.
+  for (int i = 0; i < kJobs; ++i) {
+    const absl::Time deadline = absl::Now() + absl::Seconds(20);
+    int now = TrialsDone(jobs[i]);
+    while (now >= 0 && now <= at_restart[i] + 200 && absl::Now() < deadline) {
+      absl::SleepFor(absl::Milliseconds(20));
+      now = TrialsDone(jobs[i]);
+    }
+    ASSERT_GT(now, at_restart[i]) << jobs[i] << " did not go on after the restart (-2: ended)";
+  }
+
+  // 2. A crash (immediate stop: no shutdown checkpoint, crash recovery at
+  // the start), down for longer than a lease and than the retry window.
+  mark("all went on after the restart");
+  ASSERT_EQ(Cluster("down"), 0);
+  const absl::Time down = absl::Now();
+  mark("down");
+  std::vector<grpc::Status> refusals(kReplicas);
+  std::vector<std::thread> submitters;
+  for (int i = 0; i < kReplicas; ++i) {
+    submitters.emplace_back([&, i] {
+      grpc::ClientContext context;
+      context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+      pb::SubmitTaskRequest request;
+      *request.mutable_spec() = OfficeSpec(3, 3, 90 + i);
+      pb::Job refused;
+      refusals[i] = stubs_[i]->SubmitTask(&context, request, &refused);
+    });
+  }
+  for (std::thread& t : submitters) t.join();
+  for (int i = 0; i < kReplicas; ++i) {
+    const grpc::Status& s = refusals[i];
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::UNAVAILABLE) << i << ": " << s.error_message();
+    // Says what is unreachable (the URI, without any password).
+    EXPECT_THAT(s.error_message(), ::testing::HasSubstr("PostgreSQL at " + pg_->uri())) << i;
+  }
+  mark("submits refused");
+  absl::SleepFor(absl::Seconds(2.5) - (absl::Now() - down));
+  ASSERT_EQ(Cluster("up"), 0);
+  mark("up");
+  // Submits work again.
+  pb::JobSpec after_spec = OfficeSpec(3, 3, 93);
+  after_spec.mutable_total_trials()->set_value(300);
+  after_spec.set_skip_library(true);
+  const pb::Job after = Submit(*stubs_[1], after_spec);
+  EXPECT_FALSE(after.name().empty());
+
+  for (std::thread& t : watchers) t.join();
+  mark("every watcher saw its job end");
+  done = true;
+  observer.join();
+  {
+    absl::MutexLock lock(&backwards_mu);
+    EXPECT_THAT(backwards, ::testing::IsEmpty());
+  }
+  EXPECT_EQ(WaitForState(*stubs_[2], after.name(), pb::JOB_STATE_SUCCEEDED).name(), after.name());
+  // Only the acknowledged jobs exist: a refused submit made none.
+  EXPECT_EQ(pg_->Query("SELECT COUNT(*) FROM jobs"), std::to_string(kJobs + 1));
+  for (int i = 0; i < kJobs; ++i) {
+    SCOPED_TRACE(jobs[i]);
+    const std::vector<pb::JobEvent>& events = followed[i].events;
+    ExpectGapless(events);
+    int ends = 0;
+    int completed = 0;
+    for (const pb::JobEvent& e : events) {
+      ends += EndsTheJob(e);
+      completed += e.has_completed();
+    }
+    EXPECT_EQ(ends, 1);
+    EXPECT_EQ(completed, 1);
+    ASSERT_FALSE(events.empty());
+    EXPECT_EQ(events.back().state_change().state(), pb::JOB_STATE_SUCCEEDED);
+    const pb::Job done_job = WaitForState(*stubs_[i], jobs[i], pb::JOB_STATE_SUCCEEDED);
+    const pb::Job twin = WaitForState(*single_stub, twins[i], pb::JOB_STATE_SUCCEEDED);
+    // Bit for bit what the uninterrupted run learned.
+    const WatchResult twin_events = Watch(*single_stub, twins[i]);
+    ASSERT_TRUE(twin_events.status.ok());
+    const auto trials = Trials(events);
+    const auto twin_trials = Trials(twin_events.events);
+    EXPECT_EQ(static_cast<int>(trials.size()), kTrials);
+    EXPECT_EQ(trials.size(), twin_trials.size());
+    for (size_t t = 0; t < std::min(trials.size(), twin_trials.size()); ++t) {
+      // The first difference only: the whole lists are long.
+      ASSERT_EQ(trials[t], twin_trials[t]) << "trial event " << t;
+    }
+    const std::vector<double> learned =
+        PolicyValues(*stubs_[i], "policies/" + done_job.spec().policy_id());
+    ASSERT_FALSE(learned.empty());
+    EXPECT_EQ(learned, PolicyValues(*single_stub, "policies/" + twin.spec().policy_id()));
+    EXPECT_EQ(done_job.result().test_gain(), twin.result().test_gain());
+    EXPECT_EQ(done_job.result().average_gain(), twin.result().average_gain());
+    std::cerr << jobs[i] << ": restarts " << done_job.restarts() << ", watcher reconnects "
+              << followed[i].reconnects << " (" << followed[i].breaks << ")\n";
+  }
+  mark("checked");
+  for (int i = 0; i < kReplicas; ++i) {
+    EXPECT_FALSE(replicas_[i]->EndedByItself().has_value()) << replicas_[i]->LogTail();
+  }
 }
 
 }  // namespace
