@@ -30,6 +30,7 @@ add_library(pr_server
   event_wire.cc
   events.cc
   executor.cc
+  failure_log.cc
   job_lifecycle.cc
   health_service.cc
   idle_streams.cc

@@ -11,7 +11,10 @@
 // Replicas (a shared store, PostgreSQL; scheduler_replicas.cc): any replica
 // may run any job, so workers claim with Store::ClaimNextJob, which also
 // takes jobs whose lease expired (their replica died) and resumes them from
-// their checkpoint. Two threads more:
+// their checkpoint. While the database is out of reach every idle worker's
+// claim fails each time it looks; the log says so when that starts, every
+// kClaimErrorLogInterval with the count, and when claims work again
+// (failure_log.h). Two threads more:
 //   - the heartbeat renews the lease of every job running here every
 //     HeartbeatInterval(lease). A renewal refused (another replica took the
 //     job), or none accepted for a whole lease, marks the run's lease lost:
@@ -45,11 +48,15 @@
 #include "absl/base/thread_annotations.h"
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
+#include "server/failure_log.h"
 #include "server/job_runner.h"
 #include "server/job_stream.h"
 #include "server/store.h"
 
 namespace policy_reuse::server {
+
+// How often idle workers that cannot claim (the database down) say so again.
+inline constexpr absl::Duration kClaimErrorLogInterval = absl::Seconds(30);
 
 struct SchedulerOptions {
   int workers = 2;
@@ -134,6 +141,10 @@ class Scheduler {
   // submission here, a change elsewhere); idle workers wait for it to move.
   uint64_t work_signal_ ABSL_GUARDED_BY(mu_) = 0;
   bool workers_done_ ABSL_GUARDED_BY(mu_) = false;  // Stops the heartbeat.
+  // Shared stores: the idle workers' failed claims (the database out of
+  // reach), logged when they start, every kClaimErrorLogInterval and when
+  // they end.
+  FailureLog claim_errors_{"claim jobs", kClaimErrorLogInterval};
   std::vector<std::thread> workers_;
   std::thread heartbeat_;
   std::thread feed_;

@@ -38,10 +38,14 @@ void Scheduler::SharedWorkerLoop() {
       seen = work_signal_;
     }
     auto claimed = store_.ClaimNextJob(owner_);
+    // While the database is down every idle worker fails here every
+    // idle_look: the log gets the start, a line now and then, and the end.
+    if (!claimed.ok()) {
+      if (auto line = claim_errors_.Failed(claimed.status(), absl::Now())) LogError(*line);
+    } else if (auto line = claim_errors_.Succeeded(absl::Now())) {
+      LogInfo(*line);
+    }
     if (!claimed.ok() || !claimed->has_value()) {
-      if (!claimed.ok()) {
-        LogError(absl::StrCat("cannot claim a job: ", claimed.status().ToString()));
-      }
       // Nothing to claim: wait for a sign of work, or look again later for
       // leases that expire meanwhile.
       absl::MutexLock lock(&mu_);

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -21,6 +22,7 @@
 #include <tuple>
 #include <vector>
 
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
@@ -380,7 +382,9 @@ class ReplicasRestartTest : public ReplicasTest {
 
 TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNoResult) {
   constexpr int kJobs = 3;
-  constexpr int kTrials = 6000;
+  // Enough that every job still runs when the database crashes, about 2 s
+  // after they start, also on a loaded machine.
+  constexpr int kTrials = 12000;
   // The uninterrupted runs, on a server of its own, at the same time.
   PrserverProcess single({.db_path = dir_.path() + "/single.db", .flags = {"--workers=3"}});
   ASSERT_TRUE(single.Start().ok());
@@ -397,16 +401,29 @@ TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNo
   // A watcher of each job on a replica it was not submitted to, from its
   // first event to its end, across both outages.
   std::vector<Followed> followed(kJobs);
+  absl::Mutex backwards_mu;
+  std::vector<std::string> backwards;  // What moved backwards.
+  std::atomic<bool> done{false};
   std::vector<std::thread> watchers;
+  std::thread observer;
+  // Joined however the test leaves (an ASSERT returns early).
+  const auto join = [&] {
+    for (std::thread& t : watchers) {
+      if (t.joinable()) t.join();
+    }
+    done = true;
+    if (observer.joinable()) observer.join();
+  };
+  struct AtExit {
+    std::function<void()> f;
+    ~AtExit() { f(); }
+  } joined_at_exit{join};
   for (int i = 0; i < kJobs; ++i) {
     watchers.emplace_back([&, i] { followed[i] = Follow(*stubs_[(i + 1) % kReplicas], jobs[i]); });
   }
   // Every change a client can see only moves forwards: state, progress,
   // last event.
-  std::atomic<bool> done{false};
-  absl::Mutex backwards_mu;
-  std::vector<std::string> backwards;
-  std::thread observer([&] {
+  observer = std::thread([&] {
     std::vector<pb::Job> seen(kJobs);
     while (!done.load()) {
       for (int i = 0; i < kJobs; ++i) {
@@ -487,10 +504,8 @@ TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNo
   const pb::Job after = Submit(*stubs_[1], after_spec);
   EXPECT_FALSE(after.name().empty());
 
-  for (std::thread& t : watchers) t.join();
+  join();
   mark("every watcher saw its job end");
-  done = true;
-  observer.join();
   {
     absl::MutexLock lock(&backwards_mu);
     EXPECT_THAT(backwards, ::testing::IsEmpty());
@@ -537,6 +552,18 @@ TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNo
   mark("checked");
   for (int i = 0; i < kReplicas; ++i) {
     EXPECT_FALSE(replicas_[i]->EndedByItself().has_value()) << replicas_[i]->LogTail();
+    // An idle worker that cannot claim says so once for the whole outage
+    // (not at every try), and once that it can again.
+    std::ifstream log_file(replicas_[i]->log_path());
+    int failing = 0;
+    int again = 0;
+    for (std::string line; std::getline(log_file, line);) {
+      failing += absl::StrContains(line, "cannot claim");
+      again += absl::StrContains(line, "can claim jobs again");
+    }
+    std::cerr << "replica " << i << ": " << failing << " line(s) of failing claims\n";
+    EXPECT_LE(failing, 1) << replicas_[i]->LogTail(8000);
+    EXPECT_EQ(again, failing) << replicas_[i]->LogTail(8000);
   }
 }
 

@@ -34,6 +34,7 @@ add_executable(pr_server_unit_tests
   auth_test.cc
   event_batch_test.cc
   event_sink_test.cc
+  failure_log_test.cc
   job_stream_test.cc
   library_jobs_test.cc
   names_test.cc
