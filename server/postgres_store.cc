@@ -511,6 +511,7 @@ class PostgresStore final : public Store {
   absl::StatusOr<Page<pb::Job>> ListJobs(pb::JobState state, int page_size,
                                          const std::string& after) override;
   absl::StatusOr<std::vector<int64_t>> JobIdsInState(pb::JobState state) override;
+  absl::StatusOr<int64_t> CountActiveJobs() override;
   absl::StatusOr<ClaimedJob> ClaimJob(int64_t id, const std::string& owner) override;
   absl::StatusOr<std::optional<ClaimedJob>> ClaimNextJob(const std::string& owner) override;
   absl::StatusOr<bool> RecordProgress(const pb::Job& job, const JobLease& lease,
@@ -1084,6 +1085,19 @@ absl::StatusOr<std::vector<int64_t>> PostgresStore::JobIdsInState(pb::JobState s
   });
   if (!s.ok()) return s;
   return ids;
+}
+
+absl::StatusOr<int64_t> PostgresStore::CountActiveJobs() {
+  int64_t n = 0;
+  absl::Status s = Read([&](Tx& tx) {
+    n = tx.exec_params1("SELECT COUNT(*) FROM jobs WHERE state IN ($1, $2)",
+                        static_cast<int>(pb::JOB_STATE_QUEUED),
+                        static_cast<int>(pb::JOB_STATE_RUNNING))[0]
+            .as<int64_t>();
+    return absl::OkStatus();
+  });
+  if (!s.ok()) return s;
+  return n;
 }
 
 absl::StatusOr<Store::ClaimedJob> PostgresStore::ClaimJob(int64_t id, const std::string& owner) {

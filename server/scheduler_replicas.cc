@@ -2,6 +2,7 @@
 // workers that claim with ClaimNextJob, the lease heartbeat and the change
 // feed.
 #include <algorithm>
+#include <cstdint>
 #include <utility>
 #include <vector>
 
@@ -210,11 +211,13 @@ void Scheduler::FeedLoop() {
 }
 
 absl::StatusOr<int> Scheduler::ActiveInStore() {
-  auto queued = store_.JobIdsInState(pb::JOB_STATE_QUEUED);
-  if (!queued.ok()) return queued.status();
-  auto running = store_.JobIdsInState(pb::JOB_STATE_RUNNING);
-  if (!running.ok()) return running.status();
-  return static_cast<int>(queued->size() + running->size());
+  // One statement: two reads (the queued ids, then the running ones)
+  // counted a job claimed between them twice. A job storing its end is
+  // still RUNNING in the store until that commits, and no client can have
+  // seen it end before, so nothing here plays JobControl::ending's part.
+  auto active = store_.CountActiveJobs();
+  if (!active.ok()) return active.status();
+  return static_cast<int>(std::min<int64_t>(*active, INT32_MAX));
 }
 
 void Scheduler::AwaitRemoteEnd(int64_t job_id) {

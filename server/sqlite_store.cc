@@ -931,6 +931,21 @@ absl::StatusOr<std::vector<int64_t>> SqliteStore::JobIdsInState(pb::JobState sta
   return ids;
 }
 
+absl::StatusOr<int64_t> SqliteStore::CountActiveJobs() {
+  int64_t n = 0;
+  absl::Status s = Read([&](Connection& db) -> absl::Status {
+    auto count = db.Prepare("SELECT COUNT(*) FROM jobs WHERE state IN (?, ?)");
+    if (!count.ok()) return count.status();
+    count->Bind(1, static_cast<int64_t>(pb::JOB_STATE_QUEUED))
+        .Bind(2, static_cast<int64_t>(pb::JOB_STATE_RUNNING));
+    if (auto r = count->Step(); !r.ok()) return r.status();
+    n = count->ColumnInt(0);
+    return absl::OkStatus();
+  });
+  if (!s.ok()) return s;
+  return n;
+}
+
 namespace {
 
 // data loss: ends a job whose row does not parse FAILED, keeping the bytes

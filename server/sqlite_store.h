@@ -63,6 +63,7 @@ class SqliteStore final : public Store {
   absl::StatusOr<Page<pb::Job>> ListJobs(pb::JobState state, int page_size,
                                          const std::string& after) override;
   absl::StatusOr<std::vector<int64_t>> JobIdsInState(pb::JobState state) override;
+  absl::StatusOr<int64_t> CountActiveJobs() override;
   absl::StatusOr<ClaimedJob> ClaimJob(int64_t id, const std::string& owner) override;
   absl::StatusOr<std::optional<ClaimedJob>> ClaimNextJob(const std::string& owner) override;
   absl::StatusOr<bool> RecordProgress(const pb::Job& job, const JobLease& lease,

@@ -241,6 +241,10 @@ class Store {
                                                  const std::string& after) = 0;
   // In id order.
   virtual absl::StatusOr<std::vector<int64_t>> JobIdsInState(pb::JobState state) = 0;
+  // The QUEUED and RUNNING jobs, counted in one statement, so in one
+  // snapshot: a job claimed meanwhile is counted once, and a job whose end
+  // is committed not at all (what --queue_limit bounds on a shared store).
+  virtual absl::StatusOr<int64_t> CountActiveJobs() = 0;
 
   struct ClaimedJob {
     pb::Job job;  // As stored, now RUNNING.

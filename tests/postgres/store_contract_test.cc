@@ -672,6 +672,57 @@ TEST_P(StoreContractTest, ConcurrentClaimersGetEveryJobExactlyOnce) {
   EXPECT_THAT(*store_->JobIdsInState(pb::JOB_STATE_QUEUED), ::testing::IsEmpty());
 }
 
+TEST_P(StoreContractTest, TheActiveCountIsOneSnapshotWhileClaimsAndEndsMoveJobs) {
+  constexpr int kJobs = 60;
+  constexpr int kClaimers = 4;
+  for (int i = 0; i < kJobs; ++i) Insert();
+  ASSERT_EQ(*store_->CountActiveJobs(), kJobs);
+  // Claimers move every job QUEUED -> RUNNING and end every third one,
+  // while a reader counts: a count sees each job once (not in both states
+  // across a claim) and never an ended one.
+  std::atomic<int> ended{0};
+  std::atomic<bool> done{false};
+  std::vector<std::thread> threads;
+  for (int c = 0; c < kClaimers; ++c) {
+    threads.emplace_back([&, c] {
+      const std::string owner = "claimer-" + std::to_string(c);
+      for (;;) {
+        auto next = store_->ClaimNextJob(owner);
+        EXPECT_TRUE(next.ok()) << next.status();
+        if (!next.ok() || !next->has_value()) return;
+        const int64_t id = std::stoll((*next)->job.name().substr(5));
+        if (id % 3 != 0) continue;
+        pb::JobEvent end = StateEvent(pb::JOB_STATE_SUCCEEDED, "");
+        end.set_sequence(3);
+        pb::Job finished = Ended(**next, pb::JOB_STATE_SUCCEEDED);
+        finished.set_last_sequence(3);
+        EXPECT_TRUE(store_->FinishJob(finished, (*next)->lease, {end}).ok());
+        ended.fetch_add(1);
+      }
+    });
+  }
+  int counts = 0;
+  std::thread reader([&] {
+    while (!done.load()) {
+      const int before = ended.load();
+      auto n = store_->CountActiveJobs();
+      ASSERT_TRUE(n.ok()) << n.status();
+      const int after = ended.load();
+      // An end counted by `after` may not be committed yet when the count
+      // is read, and one committed before `before` is never counted.
+      EXPECT_LE(*n, kJobs - before);
+      EXPECT_GE(*n, kJobs - after - kClaimers);
+      ++counts;
+    }
+  });
+  for (auto& t : threads) t.join();
+  done = true;
+  reader.join();
+  EXPECT_GT(counts, 0);
+  EXPECT_EQ(ended.load(), kJobs / 3);
+  EXPECT_EQ(*store_->CountActiveJobs(), kJobs - kJobs / 3);
+}
+
 // --- Moving a library (store_copy.h) ---
 
 TEST_P(StoreContractTest, ACopiedJobKeepsItsIdItsRowAndItsEventRows) {
