@@ -97,12 +97,23 @@ ALTER TABLE job_event_batches ALTER COLUMN data SET STORAGE EXTERNAL;
 )sql",
     // 2: leases that expire, for replicas sharing the database. A RUNNING
     // row without an expiry (claimed by a one-server prserver of schema 1)
-    // counts as expired.
+    // counts as expired: its server has stopped (Migrate refuses to run
+    // while one holds kSchema1ServerLock), so it resumes at the first claim
+    // rather than a lease later.
     R"sql(
 ALTER TABLE jobs ADD COLUMN lease_expires TIMESTAMPTZ;
 )sql",
 };
 static_assert(std::size(kMigrations) == kPostgresSchemaVersion);
+
+// The advisory lock a prserver of schema 1 (one server per database, no
+// leases) held for as long as it ran; pg_locks shows it as classid 'prsv',
+// objid 1. The upgrade to schema 2 takes it for its transaction: refused
+// while an old server runs, whose jobs it would otherwise hand to replicas
+// while that server still runs them, and it keeps one from starting
+// meanwhile.
+constexpr int64_t kSchema1ServerLockClass = 0x70727376;
+constexpr int64_t kSchema1ServerLock = (kSchema1ServerLockClass << 32) | 1;
 
 // The channel every job change is announced on (NOTIFY is per database, so
 // replicas of other databases on the same cluster hear nothing of it). The
@@ -563,6 +574,10 @@ class PostgresStore final : public Store {
   absl::StatusOr<std::unique_ptr<pqxx::connection>> Acquire();
   void Release(std::unique_ptr<pqxx::connection> conn);
   absl::Status Migrate();
+  // OK when no prserver of schema 1 runs on the database, which then
+  // cannot start until `tx` ends (it holds kSchema1ServerLock);
+  // FAILED_PRECONDITION naming the one that runs.
+  absl::Status Schema1ServerGone(Tx& tx);
   // Renews (or, with `release`, ends) a lease: see RenewLease.
   absl::StatusOr<bool> SetLease(int64_t id, const JobLease& lease, bool release);
 
@@ -717,6 +732,26 @@ absl::Status PostgresStore::Run(Isolation isolation, const Body& body,
   }
 }
 
+absl::Status PostgresStore::Schema1ServerGone(Tx& tx) {
+  if (tx.exec_params1("SELECT pg_try_advisory_xact_lock($1)", kSchema1ServerLock)[0].as<bool>()) {
+    return absl::OkStatus();
+  }
+  const pqxx::result holder = tx.exec_params(
+      "SELECT a.application_name, a.pid FROM pg_locks l JOIN pg_stat_activity a"
+      " ON a.pid = l.pid WHERE l.locktype = 'advisory' AND l.granted"
+      " AND l.database = (SELECT oid FROM pg_database WHERE datname = current_database())"
+      " AND l.classid::bigint = $1 AND l.objid::bigint = 1 AND l.objsubid = 1",
+      kSchema1ServerLockClass);
+  std::string who = "unknown";
+  if (!holder.empty()) {
+    who = absl::StrCat(holder[0][0].c_str(), ", PostgreSQL backend pid ", holder[0][1].c_str());
+  }
+  return absl::FailedPreconditionError(absl::StrCat(
+      "database ", uri_.display, " is in use by a prserver of schema 1 (", who,
+      "), which knows nothing of leases: stop it, then start this one, which upgrades the "
+      "database to schema 2 and resumes its running jobs"));
+}
+
 absl::Status PostgresStore::Migrate() {
   int version = 0;
   absl::Status s = Write([&](Tx& tx) -> absl::Status {
@@ -748,6 +783,9 @@ absl::Status PostgresStore::Migrate() {
   }
   for (int v = version; v < kPostgresSchemaVersion; ++v) {
     s = Write([&](Tx& tx) -> absl::Status {
+      if (v == 1) {
+        if (auto free = Schema1ServerGone(tx); !free.ok()) return free;
+      }
       tx.exec0(kMigrations[v]);
       tx.exec_params0("UPDATE schema_version SET version = $1", v + 1);
       return absl::OkStatus();

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <filesystem>
 #include <map>
+#include <pqxx/pqxx>
 #include <set>
 #include <string>
 #include <thread>
@@ -1060,6 +1061,52 @@ TEST_F(ReplicaStoreTest, EveryReplicaHearsOfEveryCommittedChangeInOrder) {
   auto quiet = b->AwaitJobChanges(absl::Milliseconds(50), &missed);
   ASSERT_TRUE(quiet.ok());
   EXPECT_TRUE(quiet->empty());
+}
+
+// A database of schema 1, the one-server PostgreSQL store (its server held
+// an advisory lock; no leases), with a job RUNNING in it: the upgrade to
+// schema 2 waits until no such server runs, and then the job resumes at
+// the first claim (its server is gone), not a lease later.
+TEST_F(ReplicaStoreTest, ASchemaOneRunningJobResumesAtOnceAndTheUpgradeWaitsForItsServer) {
+  int64_t id = 0;
+  {
+    auto old = OpenReplica(absl::Hours(1));
+    ASSERT_TRUE(old);
+    id = Submit(*old);
+    auto run = old->ClaimJob(id, "schema-1 server");
+    ASSERT_TRUE(run.ok()) << run.status();
+    const std::string checkpoint = "checkpoint at 3";
+    ASSERT_TRUE(old->RecordProgress(run->job, run->lease, {Event(3)}, &checkpoint, 3).ok());
+  }
+  // Back to schema 1, whose only difference is the lease's expiry.
+  pg_->Exec("ALTER TABLE jobs DROP COLUMN lease_expires; UPDATE schema_version SET version = 1");
+  {
+    // A server of schema 1 still runs: its lock, in a session of its own.
+    pqxx::connection old_server(pg_->uri());
+    pqxx::nontransaction lock(old_server);
+    lock.exec0("SET application_name = 'prserver old-host:4242'");
+    lock.exec("SELECT pg_advisory_lock((x'70727376'::bigint << 32) | 1)");
+    StoreOptions options;
+    auto refused = Store::Open(pg_->uri(), options);
+    ASSERT_FALSE(refused.ok());
+    EXPECT_EQ(refused.status().code(), absl::StatusCode::kFailedPrecondition);
+    EXPECT_THAT(std::string(refused.status().message()),
+                HasSubstr("is in use by a prserver of schema 1 (prserver old-host:4242, "
+                          "PostgreSQL backend pid "));
+    EXPECT_EQ(pg_->Query("SELECT version FROM schema_version"), "1") << "nothing was migrated";
+  }
+  // It stopped (its session and lock are gone): the upgrade goes through,
+  // and the job it left RUNNING is claimed at once, from its checkpoint.
+  auto b = OpenReplica(absl::Hours(1));
+  ASSERT_TRUE(b);
+  EXPECT_EQ(pg_->Query("SELECT version FROM schema_version"), "2");
+  auto taken = b->ClaimNextJob("b");
+  ASSERT_TRUE(taken.ok()) << taken.status();
+  ASSERT_TRUE(taken->has_value()) << "the job of the stopped schema-1 server waits";
+  EXPECT_EQ((*taken)->job.name(), JobName(id));
+  EXPECT_EQ((*taken)->job.restarts(), 1);
+  EXPECT_EQ((*taken)->checkpoint, "checkpoint at 3");
+  EXPECT_EQ((*taken)->last_sequence, 3);
 }
 
 // --- PostgreSQL only ---
