@@ -10,6 +10,7 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "absl/strings/strip.h"
 #include "server/postgres_store.h"
 #include "server/store.h"
@@ -21,19 +22,23 @@ namespace {
 
 constexpr char kUsage[] =
     "usage: prserver copy --from=DB --to=DB [--merge] [--skip_active_jobs] [--skip_damaged]\n"
+    "                     [--force]\n"
     "\n"
     "Copies a library from one database to another: its domains, its policies (checksums\n"
     "verified) and its ended jobs with their events, under the same names. DB is a SQLite\n"
     "file or a PostgreSQL URI postgresql://user@host:port/dbname (the password from\n"
-    "PGPASSFILE or PGPASSWORD). No prserver may run on either database (a SQLite file's\n"
-    "server is detected; PostgreSQL replicas are not: stop them first); the source is\n"
-    "opened as prserver would open it (an older schema is migrated).\n"
+    "PGPASSFILE or PGPASSWORD). No prserver may run on either database: a SQLite file's\n"
+    "server is refused by its lock, PostgreSQL replicas by their sessions on the database\n"
+    "(pg_stat_activity); the source is opened as prserver would open it (an older schema\n"
+    "is migrated).\n"
     "\n"
     "  --merge             the destination may hold data: identical items are skipped, an\n"
     "                      item that differs fails the copy (without it, the destination\n"
     "                      must be empty)\n"
     "  --skip_active_jobs  leave queued and running jobs behind instead of failing\n"
     "  --skip_damaged      leave damaged rows of the source behind instead of failing\n"
+    "  --force             copy even with prserver replicas on a PostgreSQL database (their\n"
+    "                      writes during the copy may be missed or half copied)\n"
     "\n"
     "Nothing is written when a problem is found first (every problem is named). See\n"
     "server/store_copy.h.\n";
@@ -72,6 +77,7 @@ int RunCopyCommand(int argc, char** argv) {
   std::string from;
   std::string to;
   CopyOptions options;
+  bool force = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--help" || arg == "-h") {
@@ -88,6 +94,8 @@ int RunCopyCommand(int argc, char** argv) {
       options.skip_active_jobs = true;
     } else if (arg == "--skip_damaged") {
       options.skip_damaged = true;
+    } else if (arg == "--force") {
+      force = true;
     } else {
       return Usage(absl::StrCat("unknown argument '", arg.substr(0, 64), "'"));
     }
@@ -103,6 +111,18 @@ int RunCopyCommand(int argc, char** argv) {
   if (IsPostgresUri(from) == IsPostgresUri(to) &&
       (IsPostgresUri(from) ? Display(from) == Display(to) : SameSqliteFile(from, to))) {
     return Usage(absl::StrCat("--from and --to are the same database, ", Display(from)));
+  }
+  // Replicas share a PostgreSQL database by design, so nothing there keeps
+  // them out as SQLite's lock does; their sessions show them.
+  for (const auto& [flag, db] : {std::pair{"--from", from}, std::pair{"--to", to}}) {
+    if (!IsPostgresUri(db)) continue;
+    auto others = OtherPrserversOnDatabase(db);
+    if (!others.ok()) return Fail(AboutFlag(flag, others.status().message()));
+    if (others->empty() || force) continue;
+    return Fail(absl::StrCat(
+        flag, ": ", Display(db), " is in use by ", others->size(), " prserver",
+        others->size() == 1 ? "" : "s", " (", absl::StrJoin(*others, ", "),
+        "): stop them first, as a copy moves a library at rest (--force copies anyway)"));
   }
   // Opening a SQLite path creates the file: a mistyped source would copy
   // an empty library.

@@ -1582,6 +1582,30 @@ absl::StatusOr<std::string> PostgresDisplayName(const std::string& uri) {
   return parsed->display;
 }
 
+absl::StatusOr<std::vector<std::string>> OtherPrserversOnDatabase(const std::string& uri) {
+  auto parsed = ParseUri(uri, {});
+  if (!parsed.ok()) return parsed.status();
+  try {
+    pqxx::connection conn(parsed->conninfo);
+    pqxx::nontransaction tx(conn);
+    // This session's application_name is this process's, as every session
+    // of its stores has.
+    const pqxx::result r = tx.exec(
+        "SELECT DISTINCT application_name FROM pg_stat_activity"
+        " WHERE datname = current_database() AND application_name LIKE 'prserver %'"
+        " AND application_name <> current_setting('application_name') ORDER BY 1");
+    std::vector<std::string> names;
+    names.reserve(r.size());
+    for (const auto& row : r) names.push_back(row[0].as<std::string>());
+    return names;
+  } catch (const pqxx::sql_error& e) {
+    return FromSqlError(e);
+  } catch (const std::exception& e) {
+    return absl::UnavailableError(
+        absl::StrCat("cannot connect to PostgreSQL at ", parsed->display, ": ", Trimmed(e.what())));
+  }
+}
+
 absl::StatusOr<std::unique_ptr<Store>> OpenPostgresStore(const std::string& uri,
                                                          const StoreOptions& options) {
   if (options.postgres.max_connections < 1) {

@@ -56,6 +56,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "server/store.h"
@@ -72,6 +73,15 @@ absl::StatusOr<std::unique_ptr<Store>> OpenPostgresStore(const std::string& uri,
 // any password or options. INVALID_ARGUMENT when libpq cannot parse it or it
 // holds a password.
 absl::StatusOr<std::string> PostgresDisplayName(const std::string& uri);
+
+// The other prservers with a session on the database, by application_name
+// ("prserver host:pid"), in order: every replica holds one from its start
+// (its LISTEN session), idle or not, so `prserver copy`, which must not run
+// beside them, can tell (one whose URI sets another application_name
+// cannot be told). Sessions of this process are left out. Sessions of
+// other roles are seen only when this role may see them (the same role, or
+// pg_read_all_stats). UNAVAILABLE when the database cannot be reached.
+absl::StatusOr<std::vector<std::string>> OtherPrserversOnDatabase(const std::string& uri);
 
 }  // namespace policy_reuse::server
 

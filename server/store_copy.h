@@ -28,7 +28,9 @@
 //
 // Consistency: no prserver may run on either database during the copy. On
 // SQLite, Store::Open enforces it (the file's flock); on PostgreSQL, where
-// replicas share a database, it cannot: stopping them is the caller's job.
+// replicas share a database, it cannot, so `prserver copy` first looks for
+// their sessions (OtherPrserversOnDatabase, postgres_store.h) and refuses
+// unless --force.
 //
 // Thread safety: one call at a time per pair of stores.
 #ifndef POLICY_REUSE_SERVER_STORE_COPY_H_

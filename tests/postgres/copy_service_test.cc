@@ -8,6 +8,7 @@
 // mistakes are refused saying why.
 #include <sqlite3.h>
 
+#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
@@ -302,6 +303,39 @@ TEST_F(CopyServiceTest, MistakesAreRefusedSayingWhy) {
               HasSubstr("the destination is not empty (it holds policies/omega1"));
   EXPECT_EQ(Copy(dir_, sqlite_db, pg_->uri(), {"--merge"}).exit_code(), 0);
   EXPECT_EQ(pg_->Query("SELECT COUNT(*) FROM policies"), "4");
+}
+
+// Replicas share their database by design, so only their sessions show
+// them: a copy from or to a PostgreSQL database a prserver runs on is
+// refused, naming it, unless --force; once it stopped, the copy goes on.
+TEST_F(CopyServiceTest, ACopyIsRefusedWhilePrserverReplicasRunOnThePostgresDatabase) {
+  PrserverProcess replica({.db_path = dir_.path() + "/replica", .flags = {"--db=" + pg_->uri()}});
+  ASSERT_TRUE(replica.Start().ok());
+  ImportOfficeLibrary(*replica.NewStub());
+  const std::string out = dir_.path() + "/out.db";
+  const PrserverExit from_busy = Copy(dir_, pg_->uri(), out);
+  EXPECT_EQ(from_busy.exit_code(), 1) << from_busy.stderr_text;
+  EXPECT_THAT(from_busy.stderr_text,
+              HasSubstr("--from: " + pg_->uri() + " is in use by 1 prserver (prserver "));
+  EXPECT_THAT(from_busy.stderr_text, HasSubstr(":" + std::to_string(replica.pid()) + ")"));
+  EXPECT_THAT(from_busy.stderr_text, HasSubstr("--force"));
+  EXPECT_FALSE(std::filesystem::exists(out)) << "nothing is written when refused";
+
+  const PrserverExit forced = Copy(dir_, pg_->uri(), out, {"--force"});
+  ASSERT_EQ(forced.exit_code(), 0) << forced.stderr_text;
+  // As the destination too.
+  auto other = PgDatabase::Create(pg_->uri().substr(0, pg_->uri().rfind('/')));
+  PrserverProcess second({.db_path = dir_.path() + "/second", .flags = {"--db=" + other->uri()}});
+  ASSERT_TRUE(second.Start().ok());
+  const PrserverExit to_busy = Copy(dir_, out, other->uri());
+  EXPECT_EQ(to_busy.exit_code(), 1) << to_busy.stderr_text;
+  EXPECT_THAT(to_busy.stderr_text, HasSubstr("--to: " + other->uri() + " is in use by 1 prserver"));
+  EXPECT_EQ(other->Query("SELECT COUNT(*) FROM policies"), "0");
+
+  ASSERT_EQ(second.Stop(), 0);
+  const PrserverExit after = Copy(dir_, out, other->uri());
+  EXPECT_EQ(after.exit_code(), 0) << after.stderr_text;
+  EXPECT_EQ(other->Query("SELECT COUNT(*) FROM policies"), "4");
 }
 
 }  // namespace
