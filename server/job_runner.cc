@@ -457,8 +457,9 @@ void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, Jo
         break;
     }
   } else if (!inputs.ok()) {
-    if (!left_for_later(inputs.status()))
+    if (!left_for_later(inputs.status())) {
       end(pb::JOB_STATE_FAILED, inputs.status(), nullptr, nullptr);
+    }
   } else {
     std::vector<const QTable*> candidates;
     for (const QTable& q : inputs->candidates) candidates.push_back(&q);

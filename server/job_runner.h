@@ -68,9 +68,13 @@ struct RunnerOptions {
 inline constexpr int kPolicyTestTrials = 1000;
 
 // Runs `claimed` (just claimed from the store) until it ends, the server
-// stops, or its lease is lost (a stale run writes nothing and stops). A run
-// that stops without ending the job leaves the job's stream in `streams`
-// for its watchers: the job goes on after a restart or on another replica.
+// stops, or its lease is lost (a stale run writes nothing and stops). On a
+// shared store (replicas), a store call that answers UNAVAILABLE (the
+// database out of reach for its whole retry window) stops the run too,
+// without ending the job, which a replica resumes once the lease expired;
+// on one server's SQLite file it ends the job FAILED. A run that stops
+// without ending the job leaves the job's stream in `streams` for its
+// watchers: the job goes on after a restart or on another replica.
 void RunJob(Store& store, StreamRegistry& streams, Store::ClaimedJob claimed, JobControl& control,
             const RunnerOptions& options);
 

@@ -455,6 +455,7 @@ TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNo
 
   // 1. A restart: every session ends, the server is back within a second.
   std::vector<int> at_restart;
+  at_restart.reserve(jobs.size());
   for (const std::string& job : jobs) at_restart.push_back(TrialsDone(job));
   ASSERT_EQ(Cluster("restart"), 0);
   // Each job goes on past where it was.
@@ -476,6 +477,7 @@ TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNo
   mark("down");
   std::vector<grpc::Status> refusals(kReplicas);
   std::vector<std::thread> submitters;
+  submitters.reserve(kReplicas);
   for (int i = 0; i < kReplicas; ++i) {
     submitters.emplace_back([&, i] {
       grpc::ClientContext context;

@@ -684,6 +684,7 @@ TEST_P(StoreContractTest, TheActiveCountIsOneSnapshotWhileClaimsAndEndsMoveJobs)
   std::atomic<int> ended{0};
   std::atomic<bool> done{false};
   std::vector<std::thread> threads;
+  threads.reserve(kClaimers);
   for (int c = 0; c < kClaimers; ++c) {
     threads.emplace_back([&, c] {
       const std::string owner = "claimer-" + std::to_string(c);
