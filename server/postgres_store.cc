@@ -97,21 +97,28 @@ ALTER TABLE job_event_batches ALTER COLUMN data SET STORAGE EXTERNAL;
 )sql",
     // 2: leases that expire, for replicas sharing the database. A RUNNING
     // row without an expiry (claimed by a one-server prserver of schema 1)
-    // counts as expired.
+    // counts as expired: its server has stopped (Migrate refuses to run
+    // while one holds kSchema1ServerLock), so it resumes at the first claim
+    // rather than a lease later.
     R"sql(
 ALTER TABLE jobs ADD COLUMN lease_expires TIMESTAMPTZ;
 )sql",
 };
 static_assert(std::size(kMigrations) == kPostgresSchemaVersion);
 
+// The advisory lock a prserver of schema 1 (one server per database, no
+// leases) held for as long as it ran; pg_locks shows it as classid 'prsv',
+// objid 1. The upgrade to schema 2 takes it for its transaction: refused
+// while an old server runs, whose jobs it would otherwise hand to replicas
+// while that server still runs them, and it keeps one from starting
+// meanwhile.
+constexpr int64_t kSchema1ServerLockClass = 0x70727376;
+constexpr int64_t kSchema1ServerLock = (kSchema1ServerLockClass << 32) | 1;
+
 // The channel every job change is announced on (NOTIFY is per database, so
 // replicas of other databases on the same cluster hear nothing of it). The
 // payload: "id state cancel_requested last_sequence owner".
 constexpr char kChangeChannel[] = "prserver_job_changes";
-
-// How long a transaction is tried again after serialization failures,
-// deadlocks or broken connections before UNAVAILABLE.
-constexpr absl::Duration kRetryWindow = absl::Seconds(10);
 
 pqxx::binarystring Bytes(const std::string& bytes) {
   return pqxx::binarystring(bytes.data(), bytes.size());
@@ -515,6 +522,7 @@ class PostgresStore final : public Store {
   absl::StatusOr<Page<pb::Job>> ListJobs(pb::JobState state, int page_size,
                                          const std::string& after) override;
   absl::StatusOr<std::vector<int64_t>> JobIdsInState(pb::JobState state) override;
+  absl::StatusOr<int64_t> CountActiveJobs() override;
   absl::StatusOr<ClaimedJob> ClaimJob(int64_t id, const std::string& owner) override;
   absl::StatusOr<std::optional<ClaimedJob>> ClaimNextJob(const std::string& owner) override;
   absl::StatusOr<bool> RecordProgress(const pb::Job& job, const JobLease& lease,
@@ -566,6 +574,10 @@ class PostgresStore final : public Store {
   absl::StatusOr<std::unique_ptr<pqxx::connection>> Acquire();
   void Release(std::unique_ptr<pqxx::connection> conn);
   absl::Status Migrate();
+  // OK when no prserver of schema 1 runs on the database, which then
+  // cannot start until `tx` ends (it holds kSchema1ServerLock);
+  // FAILED_PRECONDITION naming the one that runs.
+  absl::Status Schema1ServerGone(Tx& tx);
   // Renews (or, with `release`, ends) a lease: see RenewLease.
   absl::StatusOr<bool> SetLease(int64_t id, const JobLease& lease, bool release);
 
@@ -644,7 +656,7 @@ void PostgresStore::Release(std::unique_ptr<pqxx::connection> conn) {
 
 absl::Status PostgresStore::Run(Isolation isolation, const Body& body,
                                 const CommitCheck* committed) {
-  const absl::Time deadline = absl::Now() + kRetryWindow;
+  const absl::Time deadline = absl::Now() + options_.retry_window;
   absl::BitGen random;
   bool in_doubt = false;  // The last attempt's COMMIT may have happened.
   for (int attempt = 1;; ++attempt) {
@@ -720,6 +732,26 @@ absl::Status PostgresStore::Run(Isolation isolation, const Body& body,
   }
 }
 
+absl::Status PostgresStore::Schema1ServerGone(Tx& tx) {
+  if (tx.exec_params1("SELECT pg_try_advisory_xact_lock($1)", kSchema1ServerLock)[0].as<bool>()) {
+    return absl::OkStatus();
+  }
+  const pqxx::result holder = tx.exec_params(
+      "SELECT a.application_name, a.pid FROM pg_locks l JOIN pg_stat_activity a"
+      " ON a.pid = l.pid WHERE l.locktype = 'advisory' AND l.granted"
+      " AND l.database = (SELECT oid FROM pg_database WHERE datname = current_database())"
+      " AND l.classid::bigint = $1 AND l.objid::bigint = 1 AND l.objsubid = 1",
+      kSchema1ServerLockClass);
+  std::string who = "unknown";
+  if (!holder.empty()) {
+    who = absl::StrCat(holder[0][0].c_str(), ", PostgreSQL backend pid ", holder[0][1].c_str());
+  }
+  return absl::FailedPreconditionError(absl::StrCat(
+      "database ", uri_.display, " is in use by a prserver of schema 1 (", who,
+      "), which knows nothing of leases: stop it, then start this one, which upgrades the "
+      "database to schema 2 and resumes its running jobs"));
+}
+
 absl::Status PostgresStore::Migrate() {
   int version = 0;
   absl::Status s = Write([&](Tx& tx) -> absl::Status {
@@ -751,6 +783,9 @@ absl::Status PostgresStore::Migrate() {
   }
   for (int v = version; v < kPostgresSchemaVersion; ++v) {
     s = Write([&](Tx& tx) -> absl::Status {
+      if (v == 1) {
+        if (auto free = Schema1ServerGone(tx); !free.ok()) return free;
+      }
       tx.exec0(kMigrations[v]);
       tx.exec_params0("UPDATE schema_version SET version = $1", v + 1);
       return absl::OkStatus();
@@ -1088,6 +1123,19 @@ absl::StatusOr<std::vector<int64_t>> PostgresStore::JobIdsInState(pb::JobState s
   });
   if (!s.ok()) return s;
   return ids;
+}
+
+absl::StatusOr<int64_t> PostgresStore::CountActiveJobs() {
+  int64_t n = 0;
+  absl::Status s = Read([&](Tx& tx) {
+    n = tx.exec_params1("SELECT COUNT(*) FROM jobs WHERE state IN ($1, $2)",
+                        static_cast<int>(pb::JOB_STATE_QUEUED),
+                        static_cast<int>(pb::JOB_STATE_RUNNING))[0]
+            .as<int64_t>();
+    return absl::OkStatus();
+  });
+  if (!s.ok()) return s;
+  return n;
 }
 
 absl::StatusOr<Store::ClaimedJob> PostgresStore::ClaimJob(int64_t id, const std::string& owner) {
@@ -1532,6 +1580,30 @@ absl::StatusOr<std::string> PostgresDisplayName(const std::string& uri) {
   auto parsed = ParseUri(uri, {});
   if (!parsed.ok()) return parsed.status();
   return parsed->display;
+}
+
+absl::StatusOr<std::vector<std::string>> OtherPrserversOnDatabase(const std::string& uri) {
+  auto parsed = ParseUri(uri, {});
+  if (!parsed.ok()) return parsed.status();
+  try {
+    pqxx::connection conn(parsed->conninfo);
+    pqxx::nontransaction tx(conn);
+    // This session's application_name is this process's, as every session
+    // of its stores has.
+    const pqxx::result r = tx.exec(
+        "SELECT DISTINCT application_name FROM pg_stat_activity"
+        " WHERE datname = current_database() AND application_name LIKE 'prserver %'"
+        " AND application_name <> current_setting('application_name') ORDER BY 1");
+    std::vector<std::string> names;
+    names.reserve(r.size());
+    for (const auto& row : r) names.push_back(row[0].as<std::string>());
+    return names;
+  } catch (const pqxx::sql_error& e) {
+    return FromSqlError(e);
+  } catch (const std::exception& e) {
+    return absl::UnavailableError(
+        absl::StrCat("cannot connect to PostgreSQL at ", parsed->display, ": ", Trimmed(e.what())));
+  }
 }
 
 absl::StatusOr<std::unique_ptr<Store>> OpenPostgresStore(const std::string& uri,

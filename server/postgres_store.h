@@ -25,9 +25,11 @@
 // A serialization failure or deadlock reported by PostgreSQL runs the
 // transaction again (with a short random backoff), as does a connection
 // found broken before COMMIT (a database restart: the pool reconnects);
-// a caller sees UNAVAILABLE only when that keeps failing. A connection lost
-// during COMMIT is UNAVAILABLE at once: the write may or may not have been
-// committed.
+// a caller sees UNAVAILABLE only when that keeps failing for
+// PostgresOptions.retry_window (--pg_retry_seconds, 10 s). A connection lost
+// during COMMIT is UNAVAILABLE at once (the write may or may not have been
+// committed) unless the method can tell by reading back, which the job
+// transitions do.
 //
 // Replicas: any number of prservers may share one database (shared() is
 // true; see store.h, Leases). A claim or a renewal sets the lease's expiry,
@@ -54,6 +56,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "server/store.h"
@@ -70,6 +73,15 @@ absl::StatusOr<std::unique_ptr<Store>> OpenPostgresStore(const std::string& uri,
 // any password or options. INVALID_ARGUMENT when libpq cannot parse it or it
 // holds a password.
 absl::StatusOr<std::string> PostgresDisplayName(const std::string& uri);
+
+// The other prservers with a session on the database, by application_name
+// ("prserver host:pid"), in order: every replica holds one from its start
+// (its LISTEN session), idle or not, so `prserver copy`, which must not run
+// beside them, can tell (one whose URI sets another application_name
+// cannot be told). Sessions of this process are left out. Sessions of
+// other roles are seen only when this role may see them (the same role, or
+// pg_read_all_stats). UNAVAILABLE when the database cannot be reached.
+absl::StatusOr<std::vector<std::string>> OtherPrserversOnDatabase(const std::string& uri);
 
 }  // namespace policy_reuse::server
 

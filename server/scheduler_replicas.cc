@@ -2,6 +2,7 @@
 // workers that claim with ClaimNextJob, the lease heartbeat and the change
 // feed.
 #include <algorithm>
+#include <cstdint>
 #include <utility>
 #include <vector>
 
@@ -38,10 +39,14 @@ void Scheduler::SharedWorkerLoop() {
       seen = work_signal_;
     }
     auto claimed = store_.ClaimNextJob(owner_);
+    // While the database is down every idle worker fails here every
+    // idle_look: the log gets the start, a line now and then, and the end.
+    if (!claimed.ok()) {
+      if (auto line = claim_errors_.Failed(claimed.status(), absl::Now())) LogError(*line);
+    } else if (auto line = claim_errors_.Succeeded(absl::Now())) {
+      LogInfo(*line);
+    }
     if (!claimed.ok() || !claimed->has_value()) {
-      if (!claimed.ok()) {
-        LogError(absl::StrCat("cannot claim a job: ", claimed.status().ToString()));
-      }
       // Nothing to claim: wait for a sign of work, or look again later for
       // leases that expire meanwhile.
       absl::MutexLock lock(&mu_);
@@ -206,11 +211,13 @@ void Scheduler::FeedLoop() {
 }
 
 absl::StatusOr<int> Scheduler::ActiveInStore() {
-  auto queued = store_.JobIdsInState(pb::JOB_STATE_QUEUED);
-  if (!queued.ok()) return queued.status();
-  auto running = store_.JobIdsInState(pb::JOB_STATE_RUNNING);
-  if (!running.ok()) return running.status();
-  return static_cast<int>(queued->size() + running->size());
+  // One statement: two reads (the queued ids, then the running ones)
+  // counted a job claimed between them twice. A job storing its end is
+  // still RUNNING in the store until that commits, and no client can have
+  // seen it end before, so nothing here plays JobControl::ending's part.
+  auto active = store_.CountActiveJobs();
+  if (!active.ok()) return active.status();
+  return static_cast<int>(std::min<int64_t>(*active, INT32_MAX));
 }
 
 void Scheduler::AwaitRemoteEnd(int64_t job_id) {

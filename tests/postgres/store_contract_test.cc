@@ -8,6 +8,7 @@
 #include <atomic>
 #include <filesystem>
 #include <map>
+#include <pqxx/pqxx>
 #include <set>
 #include <string>
 #include <thread>
@@ -672,6 +673,58 @@ TEST_P(StoreContractTest, ConcurrentClaimersGetEveryJobExactlyOnce) {
   EXPECT_THAT(*store_->JobIdsInState(pb::JOB_STATE_QUEUED), ::testing::IsEmpty());
 }
 
+TEST_P(StoreContractTest, TheActiveCountIsOneSnapshotWhileClaimsAndEndsMoveJobs) {
+  constexpr int kJobs = 60;
+  constexpr int kClaimers = 4;
+  for (int i = 0; i < kJobs; ++i) Insert();
+  ASSERT_EQ(*store_->CountActiveJobs(), kJobs);
+  // Claimers move every job QUEUED -> RUNNING and end every third one,
+  // while a reader counts: a count sees each job once (not in both states
+  // across a claim) and never an ended one.
+  std::atomic<int> ended{0};
+  std::atomic<bool> done{false};
+  std::vector<std::thread> threads;
+  threads.reserve(kClaimers);
+  for (int c = 0; c < kClaimers; ++c) {
+    threads.emplace_back([&, c] {
+      const std::string owner = "claimer-" + std::to_string(c);
+      for (;;) {
+        auto next = store_->ClaimNextJob(owner);
+        EXPECT_TRUE(next.ok()) << next.status();
+        if (!next.ok() || !next->has_value()) return;
+        const int64_t id = std::stoll((*next)->job.name().substr(5));
+        if (id % 3 != 0) continue;
+        pb::JobEvent end = StateEvent(pb::JOB_STATE_SUCCEEDED, "");
+        end.set_sequence(3);
+        pb::Job finished = Ended(**next, pb::JOB_STATE_SUCCEEDED);
+        finished.set_last_sequence(3);
+        EXPECT_TRUE(store_->FinishJob(finished, (*next)->lease, {end}).ok());
+        ended.fetch_add(1);
+      }
+    });
+  }
+  int counts = 0;
+  std::thread reader([&] {
+    while (!done.load()) {
+      const int before = ended.load();
+      auto n = store_->CountActiveJobs();
+      ASSERT_TRUE(n.ok()) << n.status();
+      const int after = ended.load();
+      // An end counted by `after` may not be committed yet when the count
+      // is read, and one committed before `before` is never counted.
+      EXPECT_LE(*n, kJobs - before);
+      EXPECT_GE(*n, kJobs - after - kClaimers);
+      ++counts;
+    }
+  });
+  for (auto& t : threads) t.join();
+  done = true;
+  reader.join();
+  EXPECT_GT(counts, 0);
+  EXPECT_EQ(ended.load(), kJobs / 3);
+  EXPECT_EQ(*store_->CountActiveJobs(), kJobs - kJobs / 3);
+}
+
 // --- Moving a library (store_copy.h) ---
 
 TEST_P(StoreContractTest, ACopiedJobKeepsItsIdItsRowAndItsEventRows) {
@@ -1009,6 +1062,52 @@ TEST_F(ReplicaStoreTest, EveryReplicaHearsOfEveryCommittedChangeInOrder) {
   auto quiet = b->AwaitJobChanges(absl::Milliseconds(50), &missed);
   ASSERT_TRUE(quiet.ok());
   EXPECT_TRUE(quiet->empty());
+}
+
+// A database of schema 1, the one-server PostgreSQL store (its server held
+// an advisory lock; no leases), with a job RUNNING in it: the upgrade to
+// schema 2 waits until no such server runs, and then the job resumes at
+// the first claim (its server is gone), not a lease later.
+TEST_F(ReplicaStoreTest, ASchemaOneRunningJobResumesAtOnceAndTheUpgradeWaitsForItsServer) {
+  int64_t id = 0;
+  {
+    auto old = OpenReplica(absl::Hours(1));
+    ASSERT_TRUE(old);
+    id = Submit(*old);
+    auto run = old->ClaimJob(id, "schema-1 server");
+    ASSERT_TRUE(run.ok()) << run.status();
+    const std::string checkpoint = "checkpoint at 3";
+    ASSERT_TRUE(old->RecordProgress(run->job, run->lease, {Event(3)}, &checkpoint, 3).ok());
+  }
+  // Back to schema 1, whose only difference is the lease's expiry.
+  pg_->Exec("ALTER TABLE jobs DROP COLUMN lease_expires; UPDATE schema_version SET version = 1");
+  {
+    // A server of schema 1 still runs: its lock, in a session of its own.
+    pqxx::connection old_server(pg_->uri());
+    pqxx::nontransaction lock(old_server);
+    lock.exec0("SET application_name = 'prserver old-host:4242'");
+    lock.exec("SELECT pg_advisory_lock((x'70727376'::bigint << 32) | 1)");
+    StoreOptions options;
+    auto refused = Store::Open(pg_->uri(), options);
+    ASSERT_FALSE(refused.ok());
+    EXPECT_EQ(refused.status().code(), absl::StatusCode::kFailedPrecondition);
+    EXPECT_THAT(std::string(refused.status().message()),
+                HasSubstr("is in use by a prserver of schema 1 (prserver old-host:4242, "
+                          "PostgreSQL backend pid "));
+    EXPECT_EQ(pg_->Query("SELECT version FROM schema_version"), "1") << "nothing was migrated";
+  }
+  // It stopped (its session and lock are gone): the upgrade goes through,
+  // and the job it left RUNNING is claimed at once, from its checkpoint.
+  auto b = OpenReplica(absl::Hours(1));
+  ASSERT_TRUE(b);
+  EXPECT_EQ(pg_->Query("SELECT version FROM schema_version"), "2");
+  auto taken = b->ClaimNextJob("b");
+  ASSERT_TRUE(taken.ok()) << taken.status();
+  ASSERT_TRUE(taken->has_value()) << "the job of the stopped schema-1 server waits";
+  EXPECT_EQ((*taken)->job.name(), JobName(id));
+  EXPECT_EQ((*taken)->job.restarts(), 1);
+  EXPECT_EQ((*taken)->checkpoint, "checkpoint at 3");
+  EXPECT_EQ((*taken)->last_sequence, 3);
 }
 
 // --- PostgreSQL only ---
