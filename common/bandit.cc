@@ -51,6 +51,7 @@ absl::StatusOr<MethodRunResult> BanditMethod::Run(Environment& env,
   QTable q(env.num_states());
   std::vector<int> alive(n);
   for (int i = 0; i < n; ++i) alive[i] = i;
+  recorder.SetLive(alive);
   std::vector<int> dropped_after(n, 0);
   int spent = 0;
   bool cancelled = false;
@@ -81,6 +82,7 @@ absl::StatusOr<MethodRunResult> BanditMethod::Run(Environment& env,
     }
     alive.resize(keep);
     std::sort(alive.begin(), alive.end());
+    recorder.SetLive(alive);
   }
   std::vector<GainStats> selection(n);
   for (int i = 0; i < n; ++i) selection[i] = recorder.running(i);

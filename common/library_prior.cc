@@ -142,7 +142,14 @@ absl::StatusOr<PriorRanking> RankLibrary(const GridMap& map, const Task& task,
     if (k.has_similarity) r.stored_similarity = k.similarity;
     std::vector<std::string> why;
     if (!config.labels.empty()) {
-      why.push_back(absl::StrCat(k.labels, " of the ", config.labels.size(), " labels named"));
+      // Which, for the job's explanation (only the top m pay for this).
+      std::vector<std::string> matched;
+      const std::vector<std::string>& has = library[k.entry].labels;
+      for (const std::string& label : config.labels) {
+        if (std::find(has.begin(), has.end(), label) != has.end()) matched.push_back(label);
+      }
+      why.push_back(absl::StrCat(k.labels, " of the ", config.labels.size(), " labels named",
+                                 matched.empty() ? "" : " (" + absl::StrJoin(matched, ", ") + ")"));
     }
     if (k.has_similarity) why.push_back(absl::StrFormat("stored similarity %.3f", k.similarity));
     if (config.use_goal_distance) {

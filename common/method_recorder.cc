@@ -20,6 +20,7 @@ MethodRecorder::MethodRecorder(MethodKind kind, int num_candidates, int total_tr
 void MethodRecorder::SetOneHot(int policy) {
   std::fill(probabilities_.begin(), probabilities_.end(), 0.0);
   probabilities_[Slot(policy)] = 1.0;
+  tau_ = std::numeric_limits<double>::quiet_NaN();
 }
 
 bool MethodRecorder::Record(MethodPhase phase, int policy, const TrialOutcome& outcome,
@@ -40,6 +41,9 @@ bool MethodRecorder::Record(MethodPhase phase, int policy, const TrialOutcome& o
   t.outcome = outcome;
   t.w = w_;
   t.probabilities = probabilities_;
+  t.tau = tau_;
+  t.live = live_;
+  t.live_version = live_version_;
   t.learning = &learning;
   if (observer_->OnTrial(t)) return true;
   result_.cancelled = true;

@@ -10,6 +10,9 @@
 #ifndef POLICY_REUSE_COMMON_METHOD_RECORDER_H_
 #define POLICY_REUSE_COMMON_METHOD_RECORDER_H_
 
+#include <cstdint>
+#include <limits>
+#include <utility>
 #include <vector>
 
 #include "common/gain_stats.h"
@@ -33,6 +36,14 @@ class MethodRecorder {
   // Probabilities 1 for `policy` and 0 for the rest, into probabilities().
   void SetOneHot(int policy);
   std::vector<double>& probabilities() { return probabilities_; }
+  // Streamed with every trial from now on (MethodTrial::tau, ::live):
+  // SetOneHot makes the choice undrawn (tau NaN); SetTau after it marks the
+  // probabilities as PRQ's softmax at `tau`.
+  void SetTau(double tau) { tau_ = tau; }
+  void SetLive(std::vector<int> slots) {
+    live_ = std::move(slots);
+    ++live_version_;
+  }
 
   // Records a trial of `policy`. With `count`, its gain joins the policy's
   // running statistics and W (the caller updates them otherwise). Then tells
@@ -58,6 +69,9 @@ class MethodRecorder {
   std::vector<GainStats> running_;
   std::vector<double> w_;
   std::vector<double> probabilities_;
+  double tau_ = std::numeric_limits<double>::quiet_NaN();
+  std::vector<int> live_;
+  int64_t live_version_ = 0;
   MethodRunResult result_;
 };
 

@@ -12,9 +12,14 @@ bool RunPrqEpisodes(Environment& env, QTable& q, ReusePolicies& policies,
                     Rng& rng) {
   std::vector<double> w(active.size());
   std::vector<double> p(active.size());
+  std::vector<int> live(active.size());
+  for (size_t a = 0; a < active.size(); ++a) live[a] = recorder.Slot(active[a]);
+  recorder.SetLive(std::move(live));
   for (int k = 0; k < episodes; ++k) {
     for (size_t a = 0; a < active.size(); ++a) w[a] = recorder.w()[recorder.Slot(active[a])];
-    SoftmaxProbabilities(w, tau.At(k), p);
+    const double tau_k = tau.At(k);
+    SoftmaxProbabilities(w, tau_k, p);
+    recorder.SetTau(tau_k);
     std::vector<double>& streamed = recorder.probabilities();
     std::fill(streamed.begin(), streamed.end(), 0.0);
     for (size_t a = 0; a < active.size(); ++a) streamed[recorder.Slot(active[a])] = p[a];

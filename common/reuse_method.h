@@ -36,6 +36,8 @@
 #ifndef POLICY_REUSE_COMMON_REUSE_METHOD_H_
 #define POLICY_REUSE_COMMON_REUSE_METHOD_H_
 
+#include <cstdint>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -127,6 +129,20 @@ struct MethodTrial {
   // PRQ's softmax; a deterministic choice (table2, the bandit's schedule,
   // scratch) gives 1 to the policy that acted.
   std::span<const double> probabilities;
+  // How they were drawn, so that a listener can store a trial compactly and
+  // recompute them: PRQ's tau for this episode, the probabilities being
+  // SoftmaxProbabilities over the W (before this trial) of the `live`
+  // slots, in that order, and 0 elsewhere; NaN when the choice was not
+  // drawn (probability 1 for `policy`).
+  double tau = std::numeric_limits<double>::quiet_NaN();
+  // The policies still in play, as slots (0..n-1 candidates, n Pi_Omega) in
+  // the method's order: prq every one; the bandit's selection the arms not
+  // dropped, its reuse phase the chosen one and n; empty for table2 and
+  // scratch.
+  std::span<const int> live;
+  // Changes whenever `live` does (it only grows), so a listener can tell
+  // without comparing.
+  int64_t live_version = 0;
   // The Q table the method is learning after this trial (in table2's
   // selection phase, that of the candidate being scored).
   const QTable* learning = nullptr;

@@ -5,6 +5,7 @@
 // results for any thread count.
 #include "common/reuse_method.h"
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,8 @@ struct Streamed {
   double gain;
   std::vector<double> w;
   std::vector<double> probabilities;
+  double tau = 0;
+  std::vector<int> live;
 };
 
 class StreamRecorder final : public MethodObserver {
@@ -58,7 +61,8 @@ class StreamRecorder final : public MethodObserver {
     EXPECT_NE(t.learning, nullptr);
     trials.push_back({t.trial, t.phase, t.policy, t.outcome.gain,
                       std::vector<double>(t.w.begin(), t.w.end()),
-                      std::vector<double>(t.probabilities.begin(), t.probabilities.end())});
+                      std::vector<double>(t.probabilities.begin(), t.probabilities.end()), t.tau,
+                      std::vector<int>(t.live.begin(), t.live.end())});
     return stop_after_ < 0 || static_cast<int>(trials.size()) < stop_after_;
   }
   void OnCandidateClosed(int candidate, int trials_so_far) override {
@@ -223,7 +227,11 @@ TEST(ReuseMethodTest, BanditHalvesOnScheduleAndReusesTheSurvivor) {
   for (int k = 0; k < 100; ++k) {
     EXPECT_EQ(streamed.trials[k].phase, MethodPhase::kSelection);
     EXPECT_EQ(streamed.trials[k].probabilities[streamed.trials[k].policy], 1.0);
+    // Not drawn; the live arms are every one in round 1, then the two kept.
+    EXPECT_TRUE(std::isnan(streamed.trials[k].tau));
+    EXPECT_EQ(streamed.trials[k].live.size(), k < 48 ? 4u : 2u) << k;
   }
+  for (const int arm : streamed.trials[99].live) EXPECT_NE(pulls[arm], 12);
   EXPECT_EQ(streamed.closed.size(), 3u);
   EXPECT_EQ(streamed.closed[0].second, 48);
   EXPECT_EQ(streamed.closed[2].second, 100);
@@ -239,6 +247,8 @@ TEST(ReuseMethodTest, BanditHalvesOnScheduleAndReusesTheSurvivor) {
       sum += t.probabilities[j];
     }
     EXPECT_NEAR(sum, 1.0, 1e-12);
+    EXPECT_EQ(t.live, (std::vector<int>{r->chosen, 4}));
+    EXPECT_EQ(t.tau, 0.05 * (k - 100));
   }
   // The first reuse episode: tau restarts at 0, so 1/2 each.
   EXPECT_DOUBLE_EQ(streamed.trials[100].probabilities[4], 0.5);

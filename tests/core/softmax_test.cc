@@ -75,6 +75,15 @@ class PrqRecorder final : public MethodObserver {
       sum += probabilities[j];
     }
     EXPECT_NEAR(sum, 1.0, 1e-12);
+    // What a listener stores instead (MethodTrial::tau, ::live) gives the
+    // same probabilities, bit for bit.
+    EXPECT_EQ(t.tau, 0.05 * t.trial);
+    EXPECT_EQ(std::vector<int>(t.live.begin(), t.live.end()), (std::vector<int>{0, 1, 2}));
+    std::vector<double> live_w;
+    for (const int slot : t.live) live_w.push_back(previous_w_[slot]);
+    std::vector<double> recomputed;
+    SoftmaxProbabilities(live_w, t.tau, recomputed);
+    EXPECT_EQ(recomputed, probabilities) << "trial " << t.trial;
     // W of the policy that acted is the mean of its episodes' gains.
     const size_t slot = t.policy == kNewPolicy ? t.w.size() - 1 : t.policy;
     gains_[slot] += t.outcome.gain;
