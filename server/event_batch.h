@@ -14,6 +14,8 @@
 #define POLICY_REUSE_SERVER_EVENT_BATCH_H_
 
 #include <cstdint>
+#include <limits>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -73,6 +75,22 @@ class EventBatch {
     int32_t steps = 0;
     bool reached_goal = false;
     int64_t time_micros = 0;  // Since the Unix epoch.
+
+    // PRQ and bandit jobs: how the trial's policy was chosen (TrialEvent's
+    // choice). Stored compactly (event_batch.proto's TrialChoices): per
+    // trial only the acting policy's W and tau; the spans are read only
+    // when the batch needs a snapshot, once per batch and when `live`
+    // changes.
+    struct Choice {
+      int32_t policy = 0;  // 0..n-1 a candidate, n Pi_Omega.
+      double w = 0;        // The acting policy's W after the trial.
+      // The softmax's tau; NaN when the choice was not drawn.
+      double tau = std::numeric_limits<double>::quiet_NaN();
+      std::span<const double> w_before;  // W of policies 0..n before the trial.
+      std::span<const int> live;         // MethodTrial::live, and its version.
+      int64_t live_version = 0;
+    };
+    const Choice* choice = nullptr;  // Not owned; null for other methods.
   };
   // Appends a trial event as the next sequence number.
   void AppendTrial(const Trial& trial);
@@ -103,6 +121,10 @@ class EventBatch {
   int32_t next_trial_ = 0;
   int32_t next_phase_trial_ = 0;
   int64_t last_time_micros_ = 0;
+  // Choices: whether a run of this batch has stored the W snapshot, and the
+  // live version its latest run holds.
+  bool has_choices_ = false;
+  int64_t live_version_ = -1;
 };
 
 }  // namespace policy_reuse::server

@@ -100,6 +100,13 @@ class JobObserver final : public PolicyReuseObserver {
 
   bool OnTrial(ReusePhase phase, int candidate, int trial, int phase_trial,
                const TrialOutcome& outcome) override {
+    return OnTrialWithChoice(phase, candidate, trial, phase_trial, outcome, nullptr);
+  }
+
+  // OnTrial with the policy choice of a PRQ or bandit trial (null for
+  // table2 and scratch).
+  bool OnTrialWithChoice(ReusePhase phase, int candidate, int trial, int phase_trial,
+                         const TrialOutcome& outcome, const EventBatch::Trial::Choice* choice) {
     // One clock read a trial, shared by the event, the flush and the
     // checkpoint decisions; the coarse clock, as it costs a fifth.
     now_ = CoarseNow();
@@ -119,6 +126,7 @@ class JobObserver final : public PolicyReuseObserver {
     t.steps = outcome.steps;
     t.reached_goal = outcome.reached_goal;
     t.time_micros = absl::ToUnixMicros(now_);
+    t.choice = choice;
     pb::JobProgress* p = job_.mutable_progress();
     // Progress never moves backwards, also while a resumed run catches up.
     if (t.trial > p->trials_done()) {
@@ -253,12 +261,28 @@ class MethodJobObserver final : public MethodObserver {
     if (trial.phase != phase_ || trial.policy != policy_) phase_trial_ = 0;
     phase_ = trial.phase;
     policy_ = trial.policy;
-    return job_.OnTrial(FromMethodPhase(trial.phase), trial.policy, trial.trial, phase_trial_++,
-                        trial.outcome);
+    // The policy choice, stored compactly by the batch: W before this trial
+    // is kept here (only the acting policy's changes per trial), so a
+    // trial costs O(1) whatever the number of candidates.
+    if (w_before_.size() != trial.w.size()) w_before_.assign(trial.w.size(), 0.0);
+    const int slot =
+        trial.policy == kNewPolicy ? static_cast<int>(trial.w.size()) - 1 : trial.policy;
+    EventBatch::Trial::Choice choice;
+    choice.policy = slot;
+    choice.w = trial.w[slot];
+    choice.tau = trial.tau;
+    choice.w_before = w_before_;
+    choice.live = trial.live;
+    choice.live_version = trial.live_version;
+    const bool go_on = job_.OnTrialWithChoice(FromMethodPhase(trial.phase), trial.policy,
+                                              trial.trial, phase_trial_++, trial.outcome, &choice);
+    w_before_[slot] = trial.w[slot];
+    return go_on;
   }
 
  private:
   JobObserver& job_;
+  std::vector<double> w_before_;  // W of policies 0..n before the next trial.
   MethodPhase phase_ = MethodPhase::kScratch;
   int policy_ = kNewPolicy - 1;
   int phase_trial_ = 0;

@@ -3,10 +3,13 @@
 // one serialized JobEvent per row.
 #include "server/event_batch.h"
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
+#include "absl/status/status.h"
 #include "absl/time/time.h"
+#include "common/softmax.h"
 #include "gtest/gtest.h"
 
 namespace policy_reuse::server {
@@ -154,6 +157,112 @@ TEST(EventBatchTest, CopiesAndMovesAreIndependent) {
   // numbered on from it.
   EXPECT_EQ(events[100].trial().phase_trial(), 101);
   EXPECT_LT(moved.Encode().size(), before.size() + 40);
+}
+
+// PRQ-like trials with their choices: policies 0..2 (2 is Pi_Omega) drawn
+// in a fixed pattern, tau growing, the live set shrinking at trial 60, and
+// the last 20 trials not drawn (a schedule). `expected` gets each trial's
+// choice as the job saw it.
+EventBatch MakeChoiceTrials(std::vector<pb::PolicyChoice>* expected) {
+  EventBatch batch(3);
+  std::vector<double> w(3, 0.0), sum(3, 0.0);
+  std::vector<int> count(3, 0);
+  std::vector<int> live = {0, 1, 2};
+  int64_t live_version = 1;
+  for (int i = 1; i <= 100; ++i) {
+    if (i == 60) live = {1, 2}, ++live_version;
+    const int policy = live[(i * 7 / 3) % live.size()];
+    const double gain = 0.9 / (1 + (i * 5) % 11);
+    EventBatch::Trial t;
+    t.phase = pb::PHASE_REUSE;
+    t.candidate_policy = policy == 2 ? "" : (policy == 0 ? "policies/a" : "policies/b");
+    t.trial = i;
+    t.phase_trial = i;
+    t.total_trials = 100;
+    t.gain = gain;
+    t.time_micros = 1700000000123456 + i;
+    pb::PolicyChoice c;
+    c.set_policy(policy);
+    c.mutable_probabilities()->Resize(3, 0.0);
+    const bool drawn = i <= 80;
+    EventBatch::Trial::Choice choice;
+    if (drawn) {
+      std::vector<double> live_w, p;
+      for (const int j : live) live_w.push_back(w[j]);
+      choice.tau = 0.5 * i;
+      SoftmaxProbabilities(live_w, choice.tau, p);
+      for (size_t a = 0; a < live.size(); ++a) c.set_probabilities(live[a], p[a]);
+      c.mutable_tau()->set_value(choice.tau);
+    } else {
+      c.set_probabilities(policy, 1.0);
+    }
+    c.mutable_live()->Assign(live.begin(), live.end());
+    const std::vector<double> before = w;
+    sum[policy] += gain;
+    w[policy] = sum[policy] / ++count[policy];
+    c.mutable_w()->Assign(w.begin(), w.end());
+    choice.policy = policy;
+    choice.w = w[policy];
+    choice.w_before = before;
+    choice.live = live;
+    choice.live_version = live_version;
+    t.choice = &choice;
+    batch.AppendTrial(t);
+    expected->push_back(c);
+  }
+  return batch;
+}
+
+TEST(EventBatchTest, ChoicesComeBackBitForBitFromAnywhere) {
+  std::vector<pb::PolicyChoice> expected;
+  const EventBatch made = MakeChoiceTrials(&expected);
+  auto decoded = EventBatch::Decode(made.first_sequence(), made.last_sequence(), made.Encode());
+  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  for (const EventBatch* batch : {&made, static_cast<const EventBatch*>(&*decoded)}) {
+    for (const int64_t after : {int64_t{0}, int64_t{40}, int64_t{64}, int64_t{95}}) {
+      std::vector<pb::JobEvent> events;
+      batch->ExpandAfter("jobs/1", after, &events);
+      ASSERT_EQ(events.size(), static_cast<size_t>(102 - std::max<int64_t>(after, 2)));
+      for (const pb::JobEvent& e : events) {
+        const size_t k = e.trial().trial() - 1;
+        ASSERT_TRUE(e.trial().has_choice()) << k;
+        EXPECT_EQ(e.trial().choice().SerializeAsString(), expected[k].SerializeAsString())
+            << "trial " << k + 1 << " after " << after << ": " << e.trial().choice().DebugString()
+            << " vs " << expected[k].DebugString();
+      }
+    }
+  }
+  // The W vector, probabilities and live set are not stored per trial:
+  // even with a new run every trial or two (the policy changes), the row
+  // is well under the events it holds.
+  std::vector<pb::JobEvent> events;
+  made.ExpandAfter("jobs/1", 0, &events);
+  size_t event_bytes = 0;
+  for (const pb::JobEvent& e : events) event_bytes += e.ByteSizeLong();
+  EXPECT_LT(made.Encode().size() * 2, event_bytes);
+}
+
+TEST(EventBatchTest, DamagedChoicesAreDataLoss) {
+  std::vector<pb::PolicyChoice> expected;
+  const EventBatch made = MakeChoiceTrials(&expected);
+  policyreuse::internal::StoredEvents rows;
+  ASSERT_TRUE(rows.ParseFromString(made.Encode()));
+  // A policy out of range, and a first run without its snapshot.
+  policyreuse::internal::StoredEvents bad = rows;
+  bad.mutable_entries(0)->mutable_trials()->mutable_choices()->set_policy(7);
+  EXPECT_TRUE(absl::IsDataLoss(
+      EventBatch::Decode(made.first_sequence(), made.last_sequence(), bad.SerializeAsString())
+          .status()));
+  bad = rows;
+  bad.mutable_entries(0)->mutable_trials()->mutable_choices()->clear_w_before();
+  EXPECT_TRUE(absl::IsDataLoss(
+      EventBatch::Decode(made.first_sequence(), made.last_sequence(), bad.SerializeAsString())
+          .status()));
+  bad = rows;
+  bad.mutable_entries(1)->mutable_trials()->mutable_choices()->add_w(0.5);
+  EXPECT_TRUE(absl::IsDataLoss(
+      EventBatch::Decode(made.first_sequence(), made.last_sequence(), bad.SerializeAsString())
+          .status()));
 }
 
 TEST(EventBatchTest, DamagedRowsAreDataLoss) {
