@@ -46,7 +46,8 @@ struct SubmitFlags {
   double omega_greedy_probability_step = 0;
   std::string library;  // always, never, novel; empty: the server's.
   double delta = 0;
-  std::string prior_similarity_job;  // A similarity job the prior ranks by.
+  std::string prior_similarity_job;       // A similarity job the prior ranks by, or "latest".
+  std::vector<std::string> prior_labels;  // key=value labels the prior ranks by.
 
   CLI::Option* tau_initial_opt = nullptr;
   CLI::Option* tau_step_opt = nullptr;
@@ -125,11 +126,16 @@ absl::StatusOr<pb::JobSpec> BuildSpec(const SubmitFlags& flags) {
   if (flags.library == "never") spec.set_library(pb::LIBRARY_RULE_NEVER);
   if (flags.library == "novel") spec.set_library(pb::LIBRARY_RULE_NOVEL);
   if (*flags.delta_opt) spec.mutable_library_delta()->set_value(flags.delta);
-  if (!flags.prior_similarity_job.empty()) {
+  if (flags.prior_similarity_job == "latest") {
+    spec.set_prior_similarity_job("latest");  // The server resolves it.
+  } else if (!flags.prior_similarity_job.empty()) {
     absl::StatusOr<std::string> name = NormalizeName(kJobs, flags.prior_similarity_job);
     if (!name.ok()) return name.status();
     spec.set_prior_similarity_job(*name);
   }
+  absl::StatusOr<std::map<std::string, std::string>> prior_labels = ParseLabels(flags.prior_labels);
+  if (!prior_labels.ok()) return prior_labels.status();
+  spec.mutable_prior_labels()->insert(prior_labels->begin(), prior_labels->end());
   return spec;
 }
 
@@ -215,7 +221,13 @@ void AddTaskCommands(CLI::App& app, Action& action) {
       submit->add_option("--delta", flags->delta, "--library novel: delta in [0,1] (default 0.5)");
   submit->add_option("--prior-similarity-job", flags->prior_similarity_job,
                      "A finished similarity job (ID or jobs/ID) whose matrix ranks a library "
-                     "larger than the budget (see prclient similarity)");
+                     "larger than the budget (see prclient similarity); 'latest': the newest of "
+                     "the domain, which the job's spec then names");
+  submit
+      ->add_option("--prior-label", flags->prior_labels,
+                   "Label key=value the prior ranks by first (policies with more of them "
+                   "first) when the library is larger than the budget; repeatable")
+      ->allow_extra_args(false);
   submit->add_flag("--skip-library", flags->skip_library,
                    "Do not add the learned policy to the library");
   submit->add_option("--policy-id", flags->policy_id,

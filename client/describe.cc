@@ -191,6 +191,7 @@ void PrintJobDetails(std::ostream& out, const pb::Job& job) {
   if (!spec.prior_similarity_job().empty()) {
     details.Add("Prior matrix", spec.prior_similarity_job());
   }
+  if (!spec.prior_labels().empty()) details.Add("Prior labels", Labels(spec.prior_labels()));
   if (spec.has_prior()) details.Add("Prior", spec.prior().summary());
   if (!spec.has_similarity()) details.Add("Trials", Trials(spec));
   details.Add("Parameters", Parameters(spec));

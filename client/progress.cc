@@ -1,6 +1,8 @@
 #include "client/progress.h"
 
 #include <algorithm>
+#include <string>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -128,7 +130,31 @@ std::string ProgressDisplay::StatusLine(const pb::TrialEvent& trial) const {
   if (!trial.candidate_policy().empty()) absl::StrAppend(&line, "  ", trial.candidate_policy());
   absl::StrAppend(&line, "  gain ", FormatGain(trial.gain()), "  avg ",
                   FormatGain(trial.average_gain()));
+  if (trial.has_choice()) absl::StrAppend(&line, "  ", ChoiceSummary(trial.choice()));
   return line;
+}
+
+std::string ChoiceSummary(const pb::PolicyChoice& choice) {
+  // The live policies, most probable first, at most kShown of them.
+  constexpr size_t kShown = 4;
+  const int n = choice.w_size() - 1;  // Pi_Omega's number.
+  std::vector<int> live(choice.live().begin(), choice.live().end());
+  const auto p = [&](int j) {
+    return j >= 0 && j < choice.probabilities_size() ? choice.probabilities(j) : 0.0;
+  };
+  std::stable_sort(live.begin(), live.end(), [&](int a, int b) { return p(a) > p(b); });
+  std::string out;
+  if (choice.has_tau()) absl::StrAppend(&out, absl::StrFormat("tau %.2f  ", choice.tau().value()));
+  absl::StrAppend(&out, "[");
+  for (size_t k = 0; k < live.size() && k < kShown; ++k) {
+    const int j = live[k];
+    const double w = j >= 0 && j < choice.w_size() ? choice.w(j) : 0.0;
+    absl::StrAppend(&out, k > 0 ? ", " : "", j == n ? "new" : absl::StrCat("#", j + 1), " W ",
+                    absl::StrFormat("%.3f", w), " p ", absl::StrFormat("%.2f", p(j)));
+  }
+  if (live.size() > kShown) absl::StrAppend(&out, ", +", live.size() - kShown);
+  absl::StrAppend(&out, "]");
+  return out;
 }
 
 void ProgressDisplay::ClearLive() {

@@ -7,7 +7,8 @@
 // line is printed every `plain_every` trials and whenever the phase or the
 // reused candidate changes. Either way, state changes, each candidate's
 // similarity W_i and the selected policy get lines of their own as they
-// arrive.
+// arrive. A PRQ or bandit trial's line ends with its policy choice
+// (ChoiceSummary).
 #ifndef POLICY_REUSE_CLIENT_PROGRESS_H_
 #define POLICY_REUSE_CLIENT_PROGRESS_H_
 
@@ -55,6 +56,14 @@ class ProgressDisplay {
   policyreuse::v1::Phase phase_ = policyreuse::v1::PHASE_UNSPECIFIED;
   std::string candidate_;
 };
+
+// A PRQ or bandit trial's policy choice in one short piece of a status
+// line: tau (when drawn), then the live policies, most probable first (at
+// most 4, "+k" for the rest), each as "#i" (candidate i, from 1, in the
+// order of spec.candidate_policies) or "new" (Pi_Omega) with its W and
+// probability:
+//   tau 2.35  [#4 W 0.192 p 0.52, new W 0.301 p 0.41, #1 W 0.050 p 0.05, +2]
+std::string ChoiceSummary(const policyreuse::v1::PolicyChoice& choice);
 
 }  // namespace prclient
 
