@@ -95,6 +95,33 @@ absl::StatusOr<StoredColumn> StoredSimilarityColumn(const pb::JobSpec& spec, con
   return out;
 }
 
+absl::StatusOr<std::string> LatestSimilarityJob(Store& store, const std::string& domain_id) {
+  auto ids = store.JobIdsInState(pb::JOB_STATE_SUCCEEDED);
+  if (!ids.ok()) return ids.status();
+  auto policy_ids = store.PolicyIdsOfDomain(domain_id);
+  if (!policy_ids.ok()) return policy_ids.status();
+  std::set<std::string> library;
+  for (const std::string& id : *policy_ids) library.insert(PolicyName(id));
+  const std::string domain = DomainName(domain_id);
+  for (auto it = ids->rbegin(); it != ids->rend(); ++it) {
+    auto job = store.GetJob(*it);
+    if (absl::IsNotFound(job.status())) continue;  // Deleted meanwhile.
+    if (!job.ok()) return job.status();
+    if (!job->spec().has_similarity() || job->spec().domain() != domain ||
+        job->state() != pb::JOB_STATE_SUCCEEDED) {
+      continue;
+    }
+    const auto& policies = job->result().similarity_matrix().policies();
+    if (std::any_of(policies.begin(), policies.end(),
+                    [&](const std::string& p) { return library.count(p) > 0; })) {
+      return job->name();
+    }
+  }
+  return absl::FailedPreconditionError(
+      absl::StrCat(kField, " is \"", kLatestSimilarityJob, "\" but ", domain,
+                   " has no SUCCEEDED similarity job with a policy of its library"));
+}
+
 void ApplyStoredColumn(const StoredColumn& column, std::vector<LibraryEntry>& library) {
   for (LibraryEntry& e : library) {
     if (auto it = column.w.find(e.id); it != column.w.end()) e.stored_similarity = it->second;

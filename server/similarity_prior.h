@@ -38,6 +38,18 @@ struct StoredColumn {
   std::string description;
 };
 
+// The value of JobSpec.prior_similarity_job that asks for the newest one.
+inline constexpr char kLatestSimilarityJob[] = "latest";
+
+// "jobs/{n}" of the newest (highest n) SUCCEEDED similarity job of domain
+// `domain_id` whose matrix holds at least one policy still in the domain's
+// library (one that holds none could rank nothing). FAILED_PRECONDITION
+// naming spec.prior_similarity_job when there is none. Cost: the ids of
+// the SUCCEEDED jobs, then one GetJob per job from the newest down to the
+// one found, so a domain with many task jobs since its last matrix pays for
+// reading them; done once per submission.
+absl::StatusOr<std::string> LatestSimilarityJob(Store& store, const std::string& domain_id);
+
 absl::StatusOr<StoredColumn> StoredSimilarityColumn(const pb::JobSpec& spec, const Task& task,
                                                     const GridMap& map, Store& store);
 

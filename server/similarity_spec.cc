@@ -30,6 +30,7 @@ absl::Status CheckTaskFieldsUnset(const pb::JobSpec& spec) {
       {"spec.library", spec.library() != pb::LIBRARY_RULE_UNSPECIFIED},
       {"spec.library_delta", spec.has_library_delta()},
       {"spec.prior_similarity_job", !spec.prior_similarity_job().empty()},
+      {"spec.prior_labels", !spec.prior_labels().empty()},
   };
   for (const auto& [field, set] : fields) {
     if (set) return Invalid(field, "must be unset in a similarity job (spec.similarity)");

@@ -1,5 +1,6 @@
 #include "server/validation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <set>
@@ -324,13 +325,27 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
   // Checked whether or not the prior ranks, so that a bad name is always
   // refused.
   std::optional<StoredColumn> stored_column;
+  const bool latest_similarity = spec.prior_similarity_job() == kLatestSimilarityJob;
+  if (latest_similarity) {
+    // Resolved now and named in the spec, so the job's ranking does not
+    // depend on what runs after it was submitted.
+    auto latest = LatestSimilarityJob(store, *domain_id);
+    if (!latest.ok()) return latest.status();
+    spec.set_prior_similarity_job(*latest);
+  }
   if (!spec.prior_similarity_job().empty()) {
     auto task = TaskFromProto("spec.task", spec.task(), *map, limits.max_goals);
     auto column = StoredSimilarityColumn(spec, *task, *map, store);
     if (!column.ok()) return column.status();
     stored_column = *std::move(column);
+    if (latest_similarity) {
+      stored_column->description =
+          absl::StrCat(stored_column->description, "; ", spec.prior_similarity_job(),
+                       " is the latest similarity job of the domain");
+    }
   }
 
+  if (auto s = ValidateLabels("spec.prior_labels", spec.prior_labels()); !s.ok()) return s;
   spec.clear_prior();  // Output only.
   if (auto s = ResolveMethod(spec); !s.ok()) return s;
   if (spec.from_scratch() && spec.candidate_policies_size() > 0) {
@@ -375,7 +390,11 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
       auto task = TaskFromProto("spec.task", spec.task(), *map, limits.max_goals);
       if (!task.ok()) return task.status();
       if (stored_column) ApplyStoredColumn(*stored_column, *library);
-      const PriorConfig prior_config;
+      PriorConfig prior_config;
+      // As "key=value", the form LibraryOf gives each entry's labels.
+      for (const auto& [key, value] : spec.prior_labels())
+        prior_config.labels.push_back(absl::StrCat(key, "=", value));
+      std::sort(prior_config.labels.begin(), prior_config.labels.end());  // A stable reason.
       const int m =
           std::min(PriorCandidateCount(MethodConfigOf(spec), prior_config), kMaxJobCandidates);
       auto ranking = RankLibrary(*map, *task, *library, prior_config, m);
