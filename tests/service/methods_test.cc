@@ -3,14 +3,19 @@
 // picks a similar policy on office, a default submit works on a library
 // larger than K_s (the prior takes the top m), PLPR's `novel` rule drops a
 // near-duplicate and keeps a novel policy, a prq job restarted mid-run ends
-// with the result of an uninterrupted one, and bad values are
+// with the result of an uninterrupted one, a prq or bandit job streams each
+// trial's policy choice (W_j, probabilities, live policies), and bad values are
 // INVALID_ARGUMENT naming the field.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "common/office.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
@@ -155,6 +160,71 @@ TEST_F(MethodsTest, DefaultSubmitOnALibraryLargerThanKsUsesThePrior) {
   EXPECT_EQ(job.result().candidates_size(), 4);
 }
 
+TEST_F(MethodsTest, PriorLabelsRankPoliciesWithMatchingLabelsFirst) {
+  // Omega1..Omega4 and `near`, next to Omega's goal; omega2 and omega3 (far
+  // from Omega) carry labels.
+  const auto import = [&](const std::string& id, int i, int x, int y,
+                          std::map<std::string, std::string> labels) {
+    pb::ImportPolicyRequest request;
+    request.set_policy_id(id);
+    pb::Policy* p = request.mutable_policy();
+    p->set_domain("domains/office");
+    *p->mutable_task() = TaskAt(x, y);
+    p->mutable_labels()->insert(labels.begin(), labels.end());
+    const QTable& q = ConvergedOfficePolicy(i);
+    p->mutable_q_table()->set_num_states(q.num_states());
+    for (double v : q.values()) p->mutable_q_table()->add_values(v);
+    pb::Policy response;
+    const grpc::Status s = ImportStream(*stub_, {request}, &response);
+    ASSERT_TRUE(s.ok()) << s.error_message();
+  };
+  for (int i = 1; i <= 4; ++i) {
+    const Task t = OfficePastTask(i);
+    std::map<std::string, std::string> labels;
+    if (i == 2) labels = {{"team", "nav"}};
+    if (i == 3) labels = {{"team", "nav"}, {"room", "b"}};
+    import("omega" + std::to_string(i), i, t.goals[0].x, t.goals[0].y, labels);
+  }
+  import("near", 4, 12, 14, {});
+  // K_s = 4 < 5 policies: the prior ranks, for one candidate.
+  pb::JobSpec spec = OfficeSpec(12, 15);
+  spec.mutable_total_trials()->set_value(200);
+  spec.mutable_selection_trials()->set_value(4);
+  spec.set_skip_library(true);
+  const pb::Job plain = RunToEnd(spec);
+  ASSERT_EQ(plain.state(), pb::JOB_STATE_SUCCEEDED) << plain.error().message();
+  ASSERT_EQ(plain.spec().candidate_policies_size(), 1);
+  EXPECT_EQ(plain.spec().candidate_policies(0), "policies/near");
+
+  (*spec.mutable_prior_labels())["team"] = "nav";
+  (*spec.mutable_prior_labels())["room"] = "b";
+  const pb::Job labelled = RunToEnd(spec);
+  ASSERT_EQ(labelled.state(), pb::JOB_STATE_SUCCEEDED) << labelled.error().message();
+  EXPECT_EQ(labelled.spec().prior_labels().size(), 2u);
+  ASSERT_EQ(labelled.spec().candidate_policies_size(), 1);
+  EXPECT_EQ(labelled.spec().candidate_policies(0), "policies/omega3");  // Both labels.
+  const pb::LibraryPrior& prior = labelled.spec().prior();
+  ASSERT_EQ(prior.considered_size(), 1);
+  EXPECT_EQ(prior.considered(0).labels_matched(), 2);
+  EXPECT_THAT(prior.considered(0).reason(),
+              HasSubstr("2 of the 2 labels named (room=b, team=nav)"));
+  EXPECT_THAT(prior.summary(), HasSubstr("labels named"));
+
+  // One label: omega2 and omega3 match it; the nearer to Omega's goal wins.
+  spec.mutable_prior_labels()->erase("room");
+  const pb::Job one = RunToEnd(spec);
+  ASSERT_EQ(one.state(), pb::JOB_STATE_SUCCEEDED) << one.error().message();
+  ASSERT_EQ(one.spec().candidate_policies_size(), 1);
+  EXPECT_THAT(one.spec().candidate_policies(0), AnyOf("policies/omega2", "policies/omega3"));
+  EXPECT_EQ(one.spec().prior().considered(0).labels_matched(), 1);
+
+  // Bad labels name the field.
+  (*spec.mutable_prior_labels())["Bad Key"] = "x";
+  const grpc::Status bad = TrySubmit(spec);
+  EXPECT_EQ(bad.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(bad.error_message(), HasSubstr("spec.prior_labels"));
+}
+
 TEST_F(MethodsTest, NovelDropsANearDuplicateAndKeepsANovelPolicy) {
   ImportOfficeLibrary(*stub_);
   const int before = PolicyCount();
@@ -237,10 +307,145 @@ TEST_F(MethodsTest, RestartedPrqJobEndsAsAnUninterruptedOne) {
     EXPECT_EQ(resumed.result().candidates(i).w(), reference.result().candidates(i).w());
     EXPECT_EQ(resumed.result().candidates(i).trials(), reference.result().candidates(i).trials());
   }
-  // The resumed job's events are one gapless sequence.
+  // The resumed job's events are one gapless sequence, and their policy
+  // choices are those of the uninterrupted run (compared over the first
+  // 50,000 events: the restart, the rows regenerated and dropped, and
+  // many rows after).
   const WatchResult watch = WatchBatches(*stub_, job.name());
   ExpectGapless(watch.events);
   EXPECT_EQ(CountTrialEvents(watch.events), 400'000);
+  const WatchResult expected = Watch(*stub_, reference.name(), 0, 50'000);
+  int differ = 0, compared = 0;
+  for (size_t i = 0, j = 0; i < watch.events.size() && j < expected.events.size(); ++i, ++j) {
+    while (i < watch.events.size() && !watch.events[i].has_trial()) ++i;
+    while (j < expected.events.size() && !expected.events[j].has_trial()) ++j;
+    if (i == watch.events.size() || j == expected.events.size()) break;
+    ++compared;
+    if (watch.events[i].trial().choice().SerializeAsString() !=
+        expected.events[j].trial().choice().SerializeAsString())
+      ++differ;
+  }
+  EXPECT_GT(compared, 49'000);
+  EXPECT_EQ(differ, 0);
+}
+
+// Checks every trial event of a PRQ job against PRQ's formulas: the policy
+// used (as a number and a name), W_j the mean gain of the trials j acted
+// in, and P(j) = exp(tau W_j) / sum_p exp(tau W_p) with W before the trial
+// and tau = tau_0 + k delta_tau. Returns how many trials it checked.
+int ExpectPrqChoices(const std::vector<pb::JobEvent>& events, const pb::JobSpec& spec) {
+  const int n = spec.candidate_policies_size();
+  std::vector<double> w(n + 1, 0.0), sum(n + 1, 0.0);
+  std::vector<int> count(n + 1, 0);
+  std::vector<int> all(n + 1);
+  for (int j = 0; j <= n; ++j) all[j] = j;
+  int trials = 0;
+  for (const pb::JobEvent& e : events) {
+    if (!e.has_trial()) continue;
+    const pb::TrialEvent& t = e.trial();
+    SCOPED_TRACE(absl::StrCat("trial ", t.trial()));
+    ++trials;
+    EXPECT_EQ(t.trial(), trials);
+    if (!t.has_choice()) {
+      ADD_FAILURE() << "no choice";
+      return trials;
+    }
+    const pb::PolicyChoice& c = t.choice();
+    EXPECT_EQ(c.policy() == n ? "" : spec.candidate_policies(c.policy()), t.candidate_policy());
+    EXPECT_EQ(std::vector<int>(c.live().begin(), c.live().end()), all);
+    const double tau = spec.method_options().tau_initial().value() +
+                       (t.trial() - 1) * spec.method_options().tau_step().value();
+    EXPECT_DOUBLE_EQ(c.tau().value(), tau);
+    EXPECT_EQ(c.probabilities_size(), n + 1);
+    EXPECT_EQ(c.w_size(), n + 1);
+    if (c.probabilities_size() != n + 1 || c.w_size() != n + 1) return trials;
+    // The same ratio with max_p W_p taken out of every exponent, so that no
+    // exp overflows at a large tau.
+    const double top = *std::max_element(w.begin(), w.end());
+    double denominator = 0;
+    for (int j = 0; j <= n; ++j) denominator += std::exp(tau * (w[j] - top));
+    for (int j = 0; j <= n; ++j) {
+      EXPECT_NEAR(c.probabilities(j), std::exp(tau * (w[j] - top)) / denominator, 1e-12) << j;
+    }
+    sum[c.policy()] += t.gain();
+    ++count[c.policy()];
+    w[c.policy()] = sum[c.policy()] / count[c.policy()];
+    for (int j = 0; j <= n; ++j) EXPECT_DOUBLE_EQ(c.w(j), w[j]) << j;
+    if (::testing::Test::HasFailure()) return trials;  // One trial's failures are enough.
+  }
+  return trials;
+}
+
+TEST_F(MethodsTest, PrqStreamsEachTrialsPolicyWAndProbabilities) {
+  ImportOfficeLibrary(*stub_);
+  pb::JobSpec spec = MethodSpec(pb::REUSE_METHOD_PRQ, 5);
+  // Several stored batches (4096 events each), so that W carries across
+  // rows; a large step, so the probabilities move far from uniform.
+  spec.mutable_total_trials()->set_value(10'000);
+  spec.mutable_method_options()->mutable_tau_step()->set_value(0.5);
+  const pb::Job job = RunToEnd(spec);
+  ASSERT_EQ(job.state(), pb::JOB_STATE_SUCCEEDED) << job.error().message();
+  const WatchResult batches = WatchBatches(*stub_, job.name());
+  EXPECT_EQ(ExpectPrqChoices(batches.events, job.spec()), 10'000);
+  // The final W are the result's.
+  const pb::JobEvent* last = nullptr;
+  for (const pb::JobEvent& e : batches.events)
+    if (e.has_trial()) last = &e;
+  ASSERT_NE(last, nullptr);
+  for (int i = 0; i < job.result().candidates_size(); ++i)
+    EXPECT_EQ(last->trial().choice().w(i), job.result().candidates(i).w()) << i;
+
+  // WatchJob from the middle of a row gives the same events; so does the
+  // store after a restart.
+  const WatchResult middle = Watch(*stub_, job.name(), 6000);
+  Restart();
+  const WatchResult restarted = WatchBatches(*stub_, job.name());
+  ASSERT_EQ(restarted.events.size(), batches.events.size());
+  ASSERT_EQ(middle.events.size(), batches.events.size() - 6000);
+  for (size_t i = 0; i < batches.events.size(); ++i) {
+    ASSERT_EQ(restarted.events[i].SerializeAsString(), batches.events[i].SerializeAsString()) << i;
+    if (i >= 6000) {
+      ASSERT_EQ(middle.events[i - 6000].trial().SerializeAsString(),
+                batches.events[i].trial().SerializeAsString())
+          << i;
+    }
+  }
+}
+
+TEST_F(MethodsTest, BanditStreamsItsLiveArmsAndW) {
+  ImportOfficeLibrary(*stub_);
+  const pb::Job job = RunToEnd(MethodSpec(pb::REUSE_METHOD_BANDIT, 3));
+  ASSERT_EQ(job.state(), pb::JOB_STATE_SUCCEEDED) << job.error().message();
+  const WatchResult watch = WatchBatches(*stub_, job.name());
+  int chosen = -1;
+  for (int i = 0; i < job.result().candidates_size(); ++i)
+    if (job.result().candidates(i).chosen()) chosen = i;
+  ASSERT_GE(chosen, 0);
+  int selection = 0, reuse = 0;
+  for (const pb::JobEvent& e : watch.events) {
+    if (!e.has_trial()) continue;
+    const pb::PolicyChoice& c = e.trial().choice();
+    SCOPED_TRACE(absl::StrCat("trial ", e.trial().trial()));
+    ASSERT_EQ(c.w_size(), 5);
+    ASSERT_EQ(c.probabilities_size(), 5);
+    const std::vector<int> live(c.live().begin(), c.live().end());
+    if (e.trial().phase() == pb::PHASE_SELECTION) {
+      // Successive halving: 4 arms for round 1 (48 trials), then 2; pulled
+      // in turns, a fixed schedule, so probability 1 and no tau.
+      ++selection;
+      EXPECT_EQ(live.size(), selection <= 48 ? 4u : 2u);
+      EXPECT_THAT(live, ::testing::Contains(c.policy()));
+      EXPECT_EQ(c.probabilities(c.policy()), 1.0);
+      EXPECT_FALSE(c.has_tau());
+    } else {
+      ++reuse;
+      EXPECT_EQ(live, (std::vector<int>{chosen, 4}));
+      EXPECT_TRUE(c.has_tau());
+      EXPECT_NEAR(c.probabilities(chosen) + c.probabilities(4), 1.0, 1e-12);
+    }
+  }
+  EXPECT_EQ(selection, 100);
+  EXPECT_EQ(reuse, 1900);
 }
 
 TEST_F(MethodsTest, BadValuesAreInvalidArgumentNamingTheField) {

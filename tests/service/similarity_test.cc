@@ -250,6 +250,56 @@ TEST_F(SimilarityTest, AStoredMatrixRanksTheLibraryForThePrior) {
   ExpectInvalid(spec, "spec.prior_similarity_job");
 }
 
+TEST_F(SimilarityTest, LatestPicksTheNewestSucceededMatrixWithALibraryPolicy) {
+  ImportOfficeLibrary(*stub_);
+  ImportOffice(*stub_, "decoy", 12, 14, ConvergedOfficePolicy(2));
+  pb::JobSpec spec = OfficeSpec(12, 15);
+  spec.mutable_total_trials()->set_value(200);
+  spec.mutable_selection_trials()->set_value(4);
+  spec.set_skip_library(true);
+  spec.set_prior_similarity_job("latest");
+  {
+    // None yet.
+    const grpc::Status none = TrySubmit(spec);
+    EXPECT_EQ(none.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    EXPECT_THAT(none.error_message(), HasSubstr("spec.prior_similarity_job"));
+  }
+  const pb::Job older = RunToEnd(SimilaritySpec(50, 2, 9));
+  ASSERT_EQ(older.state(), pb::JOB_STATE_SUCCEEDED) << older.error().message();
+  pb::JobSpec newer_spec = SimilaritySpec(50, 2, 10);
+  newer_spec.add_candidate_policies("policies/decoy");
+  newer_spec.add_candidate_policies("policies/omega4");
+  const pb::Job newer = RunToEnd(newer_spec);
+  ASSERT_EQ(newer.state(), pb::JOB_STATE_SUCCEEDED) << newer.error().message();
+  // The newest of all holds only a policy deleted since: it is skipped.
+  ImportOffice(*stub_, "gone", 3, 3, ConvergedOfficePolicy(3));
+  pb::JobSpec gone_spec = SimilaritySpec(50, 2, 11);
+  gone_spec.add_candidate_policies("policies/gone");
+  const pb::Job gone = RunToEnd(gone_spec);
+  ASSERT_EQ(gone.state(), pb::JOB_STATE_SUCCEEDED) << gone.error().message();
+  {
+    grpc::ClientContext context;
+    pb::DeletePolicyRequest request;
+    request.set_name("policies/gone");
+    google::protobuf::Empty empty;
+    ASSERT_TRUE(stub_->DeletePolicy(&context, request, &empty).ok());
+  }
+
+  const pb::Job job = RunToEnd(spec);
+  ASSERT_EQ(job.state(), pb::JOB_STATE_SUCCEEDED) << job.error().message();
+  // The spec names the job it resolved to, so it can be run again as is.
+  EXPECT_EQ(job.spec().prior_similarity_job(), newer.name());
+  const pb::SimilarityMatrix& m = newer.result().similarity_matrix();
+  ASSERT_EQ(m.policies(0), "policies/decoy");
+  const int best = At(m, 1, 0) > At(m, 0, 0) ? 1 : 0;  // In the decoy's column (nearest task).
+  ASSERT_EQ(job.spec().candidate_policies_size(), 1);
+  EXPECT_EQ(job.spec().candidate_policies(0), m.policies(best));
+  const pb::LibraryPrior& prior = job.spec().prior();
+  ASSERT_EQ(prior.considered_size(), 1);
+  EXPECT_DOUBLE_EQ(prior.considered(0).stored_similarity().value(), At(m, best, 0));
+  EXPECT_THAT(prior.summary(), HasSubstr(newer.name() + " is the latest similarity job"));
+}
+
 TEST_F(SimilarityTest, BadRequestsAreInvalidArgumentNamingTheField) {
   ImportOfficeLibrary(*stub_);
   pb::JobSpec spec = SimilaritySpec();
