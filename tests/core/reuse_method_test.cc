@@ -231,7 +231,9 @@ TEST(ReuseMethodTest, BanditHalvesOnScheduleAndReusesTheSurvivor) {
     EXPECT_TRUE(std::isnan(streamed.trials[k].tau));
     EXPECT_EQ(streamed.trials[k].live.size(), k < 48 ? 4u : 2u) << k;
   }
-  for (const int arm : streamed.trials[99].live) EXPECT_NE(pulls[arm], 12);
+  for (const int arm : streamed.trials[99].live) {
+    EXPECT_NE(pulls[arm], 12);  // Not one dropped after round 1.
+  }
   EXPECT_EQ(streamed.closed.size(), 3u);
   EXPECT_EQ(streamed.closed[0].second, 48);
   EXPECT_EQ(streamed.closed[2].second, 100);
