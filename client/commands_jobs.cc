@@ -7,6 +7,7 @@
 #include "client/describe.h"
 #include "client/errors.h"
 #include "client/exit_codes.h"
+#include "client/follow.h"
 #include "client/names.h"
 #include "client/paging.h"
 
@@ -49,15 +50,8 @@ int List(Connection& connection, const JobFlags& flags) {
 }
 
 int Get(Connection& connection, const JobFlags& flags) {
-  absl::StatusOr<std::string> name = NormalizeName(kJobs, flags.job);
-  if (!name.ok()) return ReportLocalError(name.status());
-  pb::GetJobRequest request;
-  request.set_name(*name);
   pb::Job job;
-  auto context = connection.CallContext();
-  if (grpc::Status s = connection.stub().GetJob(context.get(), request, &job); !s.ok()) {
-    return ReportRpcError(s);
-  }
+  if (int code = FetchJob(connection, flags.job, &job); code != kExitOk) return code;
   PrintOne(connection.options(), job, [&](std::ostream& out) { PrintJobDetails(out, job); });
   return kExitOk;
 }

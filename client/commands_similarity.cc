@@ -79,30 +79,23 @@ int Submit(Connection& connection, const SimilarityFlags& flags) {
 }
 
 int Show(Connection& connection, const SimilarityFlags& flags) {
-  absl::StatusOr<std::string> name = NormalizeName(kJobs, flags.job);
-  if (!name.ok()) return ReportLocalError(name.status());
-  pb::GetJobRequest request;
-  request.set_name(*name);
   pb::Job job;
-  auto context = connection.CallContext();
-  if (grpc::Status s = connection.stub().GetJob(context.get(), request, &job); !s.ok()) {
-    return ReportRpcError(s);
-  }
+  if (int code = FetchJob(connection, flags.job, &job); code != kExitOk) return code;
+  const std::string& name = job.name();
   if (!job.spec().has_similarity()) {
-    return ReportLocalError(absl::StrCat(*name, " is not a similarity job (prclient jobs get ",
-                                         IdOf(*name), " shows it)"));
+    return ReportLocalError(absl::StrCat(name, " is not a similarity job (prclient jobs get ",
+                                         IdOf(name), " shows it)"));
   }
   if (job.state() != pb::JOB_STATE_SUCCEEDED) {
-    std::cerr << "prclient: " << *name << " is " << StateName(job.state())
+    std::cerr << "prclient: " << name << " is " << StateName(job.state())
               << (job.has_error() ? absl::StrCat(": ", ErrorText(job.error())) : "")
-              << "; its matrix is shown once it has SUCCEEDED (prclient watch " << IdOf(*name)
-              << ")" << std::endl;
+              << "; its matrix is shown once it has SUCCEEDED (prclient watch " << IdOf(name) << ")"
+              << std::endl;
     return kExitJobUnsuccessful;
   }
   const pb::SimilarityMatrix& matrix = job.result().similarity_matrix();
   if (!flags.svg.empty()) {
-    if (absl::Status s = WriteFileOrStdout(flags.svg, RenderSimilaritySvg(matrix, *name));
-        !s.ok()) {
+    if (absl::Status s = WriteFileOrStdout(flags.svg, RenderSimilaritySvg(matrix, name)); !s.ok()) {
       return ReportLocalError(s);
     }
     if (flags.svg == "-") return kExitOk;  // Stdout is the SVG.

@@ -141,13 +141,11 @@ int Submit(Connection& connection, const SubmitFlags& flags) {
 }
 
 int Watch(Connection& connection, const WatchFlags& flags) {
-  absl::StatusOr<std::string> name = NormalizeName(kJobs, flags.job);
-  if (!name.ok()) return ReportLocalError(name.status());
   FollowOptions follow;
   follow.after_sequence = flags.after;
   follow.events_json = flags.events;
   follow.max_reconnects = flags.max_reconnects;
-  return FollowJob(connection, *name, follow);
+  return FollowJob(connection, flags.job, follow);
 }
 
 }  // namespace

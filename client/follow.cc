@@ -12,6 +12,7 @@
 #include "client/describe.h"
 #include "client/errors.h"
 #include "client/exit_codes.h"
+#include "client/names.h"
 #include "client/output.h"
 #include "client/progress.h"
 #include "client/watch.h"
@@ -25,13 +26,6 @@ namespace {
 // A stream that ends OK before the job does should not happen; a few extra
 // rounds cover a server that closes streams early (e.g. on drain).
 constexpr int kMaxEarlyEnds = 3;
-
-grpc::Status GetJob(Connection& connection, const std::string& name, pb::Job* job) {
-  pb::GetJobRequest request;
-  request.set_name(name);
-  auto context = connection.CallContext();
-  return connection.stub().GetJob(context.get(), request, job);
-}
 
 int TrialsTotal(const pb::Job& job) {
   if (job.progress().trials_total() > 0) return job.progress().trials_total();
@@ -49,9 +43,22 @@ int ExitCodeForJob(const pb::Job& job) {
   return job.state() == pb::JOB_STATE_SUCCEEDED ? kExitOk : kExitJobUnsuccessful;
 }
 
-int FollowJob(Connection& connection, const std::string& name, const FollowOptions& options) {
+int FetchJob(Connection& connection, const std::string& id_or_name, pb::Job* job) {
+  absl::StatusOr<std::string> name = NormalizeName(kJobs, id_or_name);
+  if (!name.ok()) return ReportLocalError(name.status());
+  pb::GetJobRequest request;
+  request.set_name(*name);
+  auto context = connection.CallContext();
+  if (grpc::Status s = connection.stub().GetJob(context.get(), request, job); !s.ok()) {
+    return ReportRpcError(s);
+  }
+  return kExitOk;
+}
+
+int FollowJob(Connection& connection, const std::string& id_or_name, const FollowOptions& options) {
   pb::Job job;
-  if (grpc::Status s = GetJob(connection, name, &job); !s.ok()) return ReportRpcError(s);
+  if (int code = FetchJob(connection, id_or_name, &job); code != kExitOk) return code;
+  const std::string name = job.name();
 
   const bool people = !options.events_json && !connection.options().json();
   std::unique_ptr<ProgressDisplay> display;
@@ -91,7 +98,7 @@ int FollowJob(Connection& connection, const std::string& name, const FollowOptio
     grpc::Status status = WatchEvents(connection, name, watch, on_event, on_reconnect);
     if (display != nullptr) display->Finish();
     if (!status.ok()) return ReportRpcError(status);
-    if (grpc::Status s = GetJob(connection, name, &job); !s.ok()) return ReportRpcError(s);
+    if (int code = FetchJob(connection, name, &job); code != kExitOk) return code;
     if (IsTerminal(job.state()) || round >= kMaxEarlyEnds) break;
   }
   if (!IsTerminal(job.state())) {
