@@ -235,7 +235,9 @@ TEST(ReuseMethodTest, BanditHalvesOnScheduleAndReusesTheSurvivor) {
     EXPECT_TRUE(t.policy == r->chosen || t.policy == kNewPolicy) << t.policy;
     double sum = 0;
     for (size_t j = 0; j < t.probabilities.size(); ++j) {
-      if (static_cast<int>(j) != r->chosen && j != 4) EXPECT_EQ(t.probabilities[j], 0.0);
+      if (static_cast<int>(j) != r->chosen && j != 4) {
+        EXPECT_EQ(t.probabilities[j], 0.0);
+      }
       sum += t.probabilities[j];
     }
     EXPECT_NEAR(sum, 1.0, 1e-12);

@@ -44,7 +44,9 @@ TEST_F(SimilarityMatrixTest, ShowsTheOfficeStructure) {
   // The diagonal is the largest entry of each column.
   for (int j = 0; j < 5; ++j) {
     for (int i = 0; i < 5; ++i) {
-      if (i != j) EXPECT_GT(m->at(j, j), m->at(i, j)) << "column " << j << " row " << i;
+      if (i != j) {
+        EXPECT_GT(m->at(j, j), m->at(i, j)) << "column " << j << " row " << i;
+      }
     }
     EXPECT_GT(m->stddev_at(j, j), 0.0);
   }

@@ -224,7 +224,9 @@ TEST_F(ReplicasTest, AReplicaPausedPastItsLeaseLosesTheJobAndWritesNothingWhenIt
   ExpectGapless(all.events);
   std::set<int> trials;
   for (const auto& e : all.events) {
-    if (e.has_trial()) EXPECT_TRUE(trials.insert(e.trial().trial()).second) << e.trial().trial();
+    if (e.has_trial()) {
+      EXPECT_TRUE(trials.insert(e.trial().trial()).second) << e.trial().trial();
+    }
   }
   EXPECT_EQ(static_cast<int>(trials.size()), kTrials);
   // The woken replica said that its run stopped, and stays up.

@@ -90,7 +90,9 @@ TEST_F(MethodsTest, EveryMethodSucceedsWithItsCandidateReport) {
       for (const pb::CandidateReport& c : r.candidates()) EXPECT_EQ(c.trials(), 25);
       EXPECT_EQ(r.scores_size(), 4);
     }
-    if (method == pb::REUSE_METHOD_BANDIT) EXPECT_EQ(trials, 100);  // K_s, all selection.
+    if (method == pb::REUSE_METHOD_BANDIT) {  // K_s, all selection.
+      EXPECT_EQ(trials, 100);
+    }
     if (method == pb::REUSE_METHOD_PRQ) {
       // Every episode is a candidate's or Pi_Omega's.
       EXPECT_EQ(trials + r.new_policy().trials(), 2000);

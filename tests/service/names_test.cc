@@ -22,7 +22,9 @@ TEST(JobNameTest, RejectsNonCanonicalNumbers) {
                            "jobs/0x10", "jobs/99999999999999999999", "job/1", "jobs//1"}) {
     const auto id = ParseJobName("name", name);
     EXPECT_FALSE(id.ok()) << name << " parsed as " << *id;
-    if (!id.ok()) EXPECT_EQ(id.status().code(), absl::StatusCode::kInvalidArgument) << name;
+    if (!id.ok()) {
+      EXPECT_EQ(id.status().code(), absl::StatusCode::kInvalidArgument) << name;
+    }
   }
 }
 

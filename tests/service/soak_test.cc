@@ -151,7 +151,9 @@ TEST(SoakTest, KilledAgainAndAgainLosesNothing) {
     for (const auto& e : all.events)
       terminal += e.has_state_change() && IsEnd(e.state_change().state());
     EXPECT_EQ(terminal, 1);
-    if (a.cancel_accepted) EXPECT_EQ(a.job.state(), pb::JOB_STATE_CANCELLED);
+    if (a.cancel_accepted) {
+      EXPECT_EQ(a.job.state(), pb::JOB_STATE_CANCELLED);
+    }
     if (a.job.state() == pb::JOB_STATE_FAILED)
       ADD_FAILURE() << a.job.error().code() << " " << a.job.error().message();
     if (a.job.spec().skip_library()) {
