@@ -17,6 +17,7 @@ add_library(prclient_lib STATIC
   errors.cc
   files.cc
   follow.cc
+  learning_flags.h
   names.cc
   output.cc
   paging.h

@@ -12,6 +12,7 @@
 #include "client/exit_codes.h"
 #include "client/files.h"
 #include "client/follow.h"
+#include "client/learning_flags.h"
 #include "client/names.h"
 #include "client/similarity_view.h"
 
@@ -27,12 +28,7 @@ struct SimilarityFlags {
   std::vector<std::string> policies;
   int trials = 0;
   int runs = 0;
-  int horizon = 0;
-  double psi = 0;
-  double upsilon = 0;
-  double alpha = 0;
-  double gamma = 0;
-  uint64_t seed = 0;
+  LearningFlags learning;
   std::string request_id;
   bool follow = false;
   int max_reconnects = 8;
@@ -41,12 +37,6 @@ struct SimilarityFlags {
 
   CLI::Option* trials_opt = nullptr;
   CLI::Option* runs_opt = nullptr;
-  CLI::Option* horizon_opt = nullptr;
-  CLI::Option* psi_opt = nullptr;
-  CLI::Option* upsilon_opt = nullptr;
-  CLI::Option* alpha_opt = nullptr;
-  CLI::Option* gamma_opt = nullptr;
-  CLI::Option* seed_opt = nullptr;
 };
 
 absl::StatusOr<pb::JobSpec> BuildSpec(const SimilarityFlags& flags) {
@@ -62,12 +52,7 @@ absl::StatusOr<pb::JobSpec> BuildSpec(const SimilarityFlags& flags) {
   pb::SimilarityOptions* options = spec.mutable_similarity();
   if (*flags.trials_opt) options->mutable_trials()->set_value(flags.trials);
   if (*flags.runs_opt) options->mutable_runs()->set_value(flags.runs);
-  if (*flags.horizon_opt) spec.mutable_horizon()->set_value(flags.horizon);
-  if (*flags.psi_opt) spec.mutable_psi()->set_value(flags.psi);
-  if (*flags.upsilon_opt) spec.mutable_upsilon()->set_value(flags.upsilon);
-  if (*flags.alpha_opt) spec.mutable_alpha()->set_value(flags.alpha);
-  if (*flags.gamma_opt) spec.mutable_gamma()->set_value(flags.gamma);
-  if (*flags.seed_opt) spec.mutable_seed()->set_value(flags.seed);
+  flags.learning.ApplyTo(spec);
   return spec;
 }
 
@@ -105,19 +90,6 @@ int Show(Connection& connection, const SimilarityFlags& flags) {
   return kExitOk;
 }
 
-void AddLearningFlags(CLI::App* command, SimilarityFlags& flags) {
-  flags.horizon_opt =
-      command->add_option("--horizon", flags.horizon, "H, steps per trial (default 100)");
-  flags.psi_opt = command->add_option("--psi", flags.psi, "pi-reuse psi in [0,1] (default 1)");
-  flags.upsilon_opt = command->add_option("--upsilon", flags.upsilon,
-                                          "pi-reuse decay of psi in [0,1] (default 0.95)");
-  flags.alpha_opt =
-      command->add_option("--alpha", flags.alpha, "Learning rate in (0,1] (default 0.05)");
-  flags.gamma_opt = command->add_option("--gamma", flags.gamma, "Discount in [0,1] (default 0.95)");
-  flags.seed_opt =
-      command->add_option("--seed", flags.seed, "Random seed (default: the server picks one)");
-}
-
 }  // namespace
 
 void AddSimilarityCommands(CLI::App& app, Action& action) {
@@ -140,7 +112,7 @@ void AddSimilarityCommands(CLI::App& app, Action& action) {
                                          "Trials of pi-reuse per run of an entry (default 100)");
   flags->runs_opt =
       submit->add_option("--runs", flags->runs, "Independent runs per entry (default 10)");
-  AddLearningFlags(submit, *flags);
+  flags->learning.Register(*submit);
   submit->add_option("--request-id", flags->request_id,
                      "Idempotency key: resubmitting with it returns the first job");
   submit->add_flag("-f,--follow", flags->follow,

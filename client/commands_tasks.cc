@@ -7,6 +7,7 @@
 #include "client/errors.h"
 #include "client/exit_codes.h"
 #include "client/follow.h"
+#include "client/learning_flags.h"
 #include "client/names.h"
 
 namespace prclient {
@@ -25,12 +26,7 @@ struct SubmitFlags {
   int total_trials = 0;
   int selection_trials = 0;
   int reuse_trials = 0;
-  int horizon = 0;
-  double psi = 0;
-  double upsilon = 0;
-  double alpha = 0;
-  double gamma = 0;
-  uint64_t seed = 0;
+  LearningFlags learning;
   bool skip_library = false;
   std::string policy_id;
   std::string display_name;
@@ -56,12 +52,6 @@ struct SubmitFlags {
   CLI::Option* total_trials_opt = nullptr;
   CLI::Option* selection_trials_opt = nullptr;
   CLI::Option* reuse_trials_opt = nullptr;
-  CLI::Option* horizon_opt = nullptr;
-  CLI::Option* psi_opt = nullptr;
-  CLI::Option* upsilon_opt = nullptr;
-  CLI::Option* alpha_opt = nullptr;
-  CLI::Option* gamma_opt = nullptr;
-  CLI::Option* seed_opt = nullptr;
 };
 
 struct WatchFlags {
@@ -89,12 +79,7 @@ absl::StatusOr<pb::JobSpec> BuildSpec(const SubmitFlags& flags) {
   if (*flags.selection_trials_opt)
     spec.mutable_selection_trials()->set_value(flags.selection_trials);
   if (*flags.reuse_trials_opt) spec.mutable_reuse_trials()->set_value(flags.reuse_trials);
-  if (*flags.horizon_opt) spec.mutable_horizon()->set_value(flags.horizon);
-  if (*flags.psi_opt) spec.mutable_psi()->set_value(flags.psi);
-  if (*flags.upsilon_opt) spec.mutable_upsilon()->set_value(flags.upsilon);
-  if (*flags.alpha_opt) spec.mutable_alpha()->set_value(flags.alpha);
-  if (*flags.gamma_opt) spec.mutable_gamma()->set_value(flags.gamma);
-  if (*flags.seed_opt) spec.mutable_seed()->set_value(flags.seed);
+  flags.learning.ApplyTo(spec);
   spec.set_skip_library(flags.skip_library);
   if (!flags.policy_id.empty()) {
     absl::StatusOr<std::string> name = NormalizeName(kPolicies, flags.policy_id);
@@ -173,17 +158,7 @@ void AddTaskCommands(CLI::App& app, Action& action) {
   flags->reuse_trials_opt =
       submit->add_option("--reuse-trials", flags->reuse_trials,
                          "K_r, trials reusing the chosen policy (default 1900)");
-  flags->horizon_opt =
-      submit->add_option("--horizon", flags->horizon, "H, steps per trial (default 100)");
-  flags->psi_opt = submit->add_option("--psi", flags->psi, "pi-reuse psi in [0,1] (default 1)");
-  flags->upsilon_opt = submit->add_option("--upsilon", flags->upsilon,
-                                          "pi-reuse decay of psi in [0,1] (default 0.95)");
-  flags->alpha_opt =
-      submit->add_option("--alpha", flags->alpha, "Learning rate in (0,1] (default 0.05)");
-  flags->gamma_opt =
-      submit->add_option("--gamma", flags->gamma, "Discount in [0,1] (default 0.95)");
-  flags->seed_opt =
-      submit->add_option("--seed", flags->seed, "Random seed (default: the server picks one)");
+  flags->learning.Register(*submit);
   submit
       ->add_option("--method", flags->method,
                    "How to learn: table2 (the paper's, default), prq, bandit, scratch "
