@@ -16,7 +16,7 @@ target_link_libraries(pr_pg_test_cluster PUBLIC PkgConfig::PQXX PkgConfig::LIBPQ
 target_compile_definitions(pr_pg_test_cluster PRIVATE PR_PG_STATE_DIR="${PR_PG_STATE_DIR}")
 
 add_executable(pr_store_contract_tests store_contract_test.cc)
-target_link_libraries(pr_store_contract_tests PRIVATE pr_server pr_pg_test_cluster
+target_link_libraries(pr_store_contract_tests PRIVATE pr_server pr_store_test_util pr_pg_test_cluster
   PkgConfig::SQLITE3 GTest::gtest_main GTest::gmock)
 gtest_discover_tests(pr_store_contract_tests DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED postgres LABELS store)
@@ -48,8 +48,8 @@ gtest_discover_tests(pr_replicas_tests DISCOVERY_TIMEOUT 30
 # direction between SQLite and PostgreSQL; and `prserver copy` between real
 # prserver processes' databases.
 add_executable(pr_store_copy_tests store_copy_test.cc)
-target_link_libraries(pr_store_copy_tests PRIVATE pr_server pr_pg_test_cluster pr_test_support
-  PkgConfig::SQLITE3 GTest::gtest_main GTest::gmock)
+target_link_libraries(pr_store_copy_tests PRIVATE pr_server pr_store_test_util pr_pg_test_cluster
+  pr_test_support PkgConfig::SQLITE3 GTest::gtest_main GTest::gmock)
 gtest_discover_tests(pr_store_copy_tests DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED postgres LABELS store)
 

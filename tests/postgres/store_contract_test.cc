@@ -24,11 +24,15 @@
 #include "server/postgres_store.h"
 #include "server/store.h"
 #include "tests/postgres/pg_test_cluster.h"
+#include "tests/service/store_test_util.h"
 
 namespace policy_reuse::server {
 namespace {
 
+using ::policy_reuse::testing::InsertJob;
 using ::policy_reuse::testing::PgDatabase;
+using ::policy_reuse::testing::ProgressEvent;
+using ::policy_reuse::testing::QueuedJob;
 using ::testing::HasSubstr;
 
 enum class Backend { kSqlite, kPostgres };
@@ -95,29 +99,7 @@ class StoreContractTest : public ::testing::TestWithParam<Backend> {
   }
   void Raw(const std::string& sql) { Raw(sql, sql); }
 
-  static Store::NewJob NewJob(bool skip_library = true) {
-    Store::NewJob job;
-    job.job.set_state(pb::JOB_STATE_QUEUED);
-    job.job.mutable_spec()->set_domain("domains/office");
-    job.job.mutable_spec()->set_skip_library(skip_library);
-    job.first_event = StateEvent(pb::JOB_STATE_QUEUED, "submitted");
-    job.first_event.set_sequence(1);
-    return job;
-  }
-
-  int64_t Insert(Store::NewJob job = NewJob()) {
-    bool existed = false;
-    auto inserted = store_->InsertJob(std::move(job), &existed);
-    EXPECT_TRUE(inserted.ok()) << inserted.status();
-    if (!inserted.ok()) return 0;
-    return std::stoll(inserted->name().substr(5));
-  }
-
-  static pb::JobEvent Event(int64_t sequence) {
-    pb::JobEvent e = StateEvent(pb::JOB_STATE_RUNNING, "progress");
-    e.set_sequence(sequence);
-    return e;
-  }
+  int64_t Insert(Store::NewJob job = QueuedJob()) { return InsertJob(*store_, std::move(job)); }
 
   static pb::Policy PolicyOf(const std::string& id, int x, int y,
                              const std::map<std::string, std::string>& labels = {}) {
@@ -283,7 +265,7 @@ TEST_P(StoreContractTest, PolicyListsFilterByDomainGoalsAndLabelsAndPage) {
 // --- Submission ---
 
 TEST_P(StoreContractTest, SubmissionReservesThePolicyIdAndIsIdempotentByRequestId) {
-  Store::NewJob first = NewJob(/*skip_library=*/false);
+  Store::NewJob first = QueuedJob(/*skip_library=*/false);
   first.request_id = "req-1";
   first.request_fingerprint = "spec A";
   bool existed = true;
@@ -311,7 +293,7 @@ TEST_P(StoreContractTest, SubmissionReservesThePolicyIdAndIsIdempotentByRequestI
   // The reserved default id can be neither imported nor taken explicitly.
   const absl::Status taken = store_->InsertPolicy(PolicyOf("job-1", 1, 1), Table(0));
   EXPECT_TRUE(absl::IsInvalidArgument(taken)) << taken;
-  Store::NewJob named = NewJob(false);
+  Store::NewJob named = QueuedJob(/*skip_library=*/false);
   named.job.mutable_spec()->set_policy_id("mine");
   auto second = store_->InsertJob(named, &existed);
   ASSERT_TRUE(second.ok()) << second.status();
@@ -325,7 +307,7 @@ TEST_P(StoreContractTest, SubmissionReservesThePolicyIdAndIsIdempotentByRequestI
   EXPECT_TRUE(absl::IsInvalidArgument(store_->InsertJob(named, &existed).status()));
 
   // A vanished candidate is NOT_FOUND naming the field, and uses no id.
-  Store::NewJob with_candidate = NewJob();
+  Store::NewJob with_candidate = QueuedJob();
   with_candidate.job.mutable_spec()->add_candidate_policies("policies/library");
   with_candidate.job.mutable_spec()->add_candidate_policies("policies/gone");
   const auto missing = store_->InsertJob(with_candidate, &existed);
@@ -351,7 +333,7 @@ TEST_P(StoreContractTest, ConcurrentRetriesOfOneRequestMakeOneJob) {
   threads.reserve(kThreads);
   for (int t = 0; t < kThreads; ++t) {
     threads.emplace_back([&, t] {
-      Store::NewJob job = NewJob(false);
+      Store::NewJob job = QueuedJob(/*skip_library=*/false);
       job.request_id = "same";
       job.request_fingerprint = "spec";
       bool existed = false;
@@ -377,7 +359,7 @@ TEST_P(StoreContractTest, AnImportAndASubmissionRacingForOneIdHaveOneWinner) {
     absl::Status submitted;
     std::thread a([&] { imported = store_->InsertPolicy(PolicyOf(id, 1, 1), Table(0)); });
     std::thread b([&] {
-      Store::NewJob job = NewJob(false);
+      Store::NewJob job = QueuedJob(/*skip_library=*/false);
       job.job.mutable_spec()->set_policy_id(id);
       bool existed = false;
       submitted = store_->InsertJob(job, &existed).status();
@@ -408,9 +390,9 @@ TEST_P(StoreContractTest, AStaleRunCanNeverWrite) {
   EXPECT_EQ(second->job.restarts(), 1);
   EXPECT_EQ(second->last_sequence, 2);  // A second claim adds no event.
 
-  const auto stale = store_->RecordProgress(first->job, first->lease, {Event(3)});
+  const auto stale = store_->RecordProgress(first->job, first->lease, {ProgressEvent(3)});
   EXPECT_TRUE(absl::IsAborted(stale.status())) << stale.status();
-  ASSERT_TRUE(store_->RecordProgress(second->job, second->lease, {Event(3)}).ok());
+  ASSERT_TRUE(store_->RecordProgress(second->job, second->lease, {ProgressEvent(3)}).ok());
   pb::Job done = Ended(*second, pb::JOB_STATE_SUCCEEDED);
   pb::JobEvent end = StateEvent(pb::JOB_STATE_SUCCEEDED, "");
   end.set_sequence(4);
@@ -487,14 +469,14 @@ TEST_P(StoreContractTest, ProgressStoresEventBatchesAndTheCheckpointTogether) {
   pb::Job moved = resumed->job;
   moved.set_last_sequence(102);
   moved.mutable_progress()->set_trials_done(77);
-  const auto twice = store_->RecordProgress(moved, resumed->lease, {Event(102)});
+  const auto twice = store_->RecordProgress(moved, resumed->lease, {ProgressEvent(102)});
   EXPECT_TRUE(absl::IsAlreadyExists(twice.status())) << twice.status();
   EXPECT_EQ(*store_->LastSequence(id), 102);
   EXPECT_EQ(store_->GetJob(id)->progress().trials_done(), 0);
 }
 
 TEST_P(StoreContractTest, AFinishIsOneTransactionWithItsPolicy) {
-  Store::NewJob in = NewJob(false);
+  Store::NewJob in = QueuedJob(/*skip_library=*/false);
   in.job.mutable_spec()->set_policy_id("learned");
   const int64_t id = Insert(in);
   auto run = store_->ClaimJob(id, "a");
@@ -660,7 +642,7 @@ TEST_P(StoreContractTest, ConcurrentClaimersGetEveryJobExactlyOnce) {
         const int64_t id = std::stoll((*next)->job.name().substr(5));
         claimed[c].push_back(id);
         // The claimer owns it: its progress is accepted.
-        EXPECT_TRUE(store_->RecordProgress((*next)->job, (*next)->lease, {Event(3)}).ok());
+        EXPECT_TRUE(store_->RecordProgress((*next)->job, (*next)->lease, {ProgressEvent(3)}).ok());
       }
     });
   }
@@ -675,14 +657,14 @@ TEST_P(StoreContractTest, ConcurrentClaimersGetEveryJobExactlyOnce) {
 // --- Moving a library (store_copy.h) ---
 
 TEST_P(StoreContractTest, ACopiedJobKeepsItsIdItsRowAndItsEventRows) {
-  Store::NewJob in = NewJob(false);
+  Store::NewJob in = QueuedJob(/*skip_library=*/false);
   in.request_id = "req-copy";
   in.request_fingerprint = "spec";
   const int64_t id = Insert(in);
   auto run = store_->ClaimJob(id, "a");
   ASSERT_TRUE(run.ok()) << run.status();
   std::vector<pb::JobEvent> progress;
-  for (int64_t seq = 3; seq <= 40; ++seq) progress.push_back(Event(seq));
+  for (int64_t seq = 3; seq <= 40; ++seq) progress.push_back(ProgressEvent(seq));
   pb::Job moving = run->job;
   moving.set_last_sequence(40);
   ASSERT_TRUE(store_->RecordProgress(moving, run->lease, progress).ok());
@@ -886,23 +868,6 @@ class ReplicaStoreTest : public ::testing::Test {
     EXPECT_TRUE(store.ok()) << store.status();
     return store.ok() ? *std::move(store) : nullptr;
   }
-  static int64_t Submit(Store& store) {
-    Store::NewJob job;
-    job.job.set_state(pb::JOB_STATE_QUEUED);
-    job.job.mutable_spec()->set_domain("domains/office");
-    job.job.mutable_spec()->set_skip_library(true);
-    job.first_event = StateEvent(pb::JOB_STATE_QUEUED, "submitted");
-    job.first_event.set_sequence(1);
-    bool existed = false;
-    auto inserted = store.InsertJob(std::move(job), &existed);
-    EXPECT_TRUE(inserted.ok()) << inserted.status();
-    return inserted.ok() ? std::stoll(inserted->name().substr(5)) : 0;
-  }
-  static pb::JobEvent Event(int64_t sequence) {
-    pb::JobEvent e = StateEvent(pb::JOB_STATE_RUNNING, "progress");
-    e.set_sequence(sequence);
-    return e;
-  }
   static pb::Job Ended(pb::Job job, pb::JobState state) {
     job.set_state(state);
     return job;
@@ -916,11 +881,11 @@ TEST_F(ReplicaStoreTest, AnExpiredLeaseIsReclaimedFromItsCheckpointAndTheStaleOw
   auto a = OpenReplica(absl::ZeroDuration());
   auto b = OpenReplica(absl::Hours(1));
   ASSERT_TRUE(a && b);
-  const int64_t id = Submit(*a);
+  const int64_t id = InsertJob(*a);
   auto first = a->ClaimJob(id, "a");
   ASSERT_TRUE(first.ok()) << first.status();
   const std::string checkpoint = "checkpoint at 3";
-  ASSERT_TRUE(a->RecordProgress(first->job, first->lease, {Event(3)}, &checkpoint, 3).ok());
+  ASSERT_TRUE(a->RecordProgress(first->job, first->lease, {ProgressEvent(3)}, &checkpoint, 3).ok());
 
   auto taken = b->ClaimNextJob("b");
   ASSERT_TRUE(taken.ok()) << taken.status();
@@ -932,7 +897,8 @@ TEST_F(ReplicaStoreTest, AnExpiredLeaseIsReclaimedFromItsCheckpointAndTheStaleOw
   EXPECT_EQ((*taken)->checkpoint, checkpoint);
 
   // The stale owner can write nothing, renew nothing.
-  EXPECT_TRUE(absl::IsAborted(a->RecordProgress(first->job, first->lease, {Event(4)}).status()));
+  EXPECT_TRUE(
+      absl::IsAborted(a->RecordProgress(first->job, first->lease, {ProgressEvent(4)}).status()));
   EXPECT_TRUE(absl::IsAborted(a->RenewLease(id, first->lease).status()));
   EXPECT_TRUE(
       absl::IsAborted(a->FinishJob(Ended(first->job, pb::JOB_STATE_SUCCEEDED), first->lease, {})));
@@ -952,8 +918,8 @@ TEST_F(ReplicaStoreTest, AnExpiredLeaseIsReclaimedFromItsCheckpointAndTheStaleOw
 TEST_F(ReplicaStoreTest, AnExpiredJobWhoseCancelWasRequestedEndsCancelledInsteadOfResuming) {
   auto a = OpenReplica(absl::ZeroDuration());
   ASSERT_TRUE(a);
-  const int64_t cancelled = Submit(*a);
-  const int64_t next = Submit(*a);
+  const int64_t cancelled = InsertJob(*a);
+  const int64_t next = InsertJob(*a);
   auto run = a->ClaimJob(cancelled, "a");
   ASSERT_TRUE(run.ok());
   ASSERT_TRUE(a->RequestCancel(cancelled).ok());
@@ -975,10 +941,10 @@ TEST_F(ReplicaStoreTest, EveryReplicaHearsOfEveryCommittedChangeInOrder) {
   bool missed = false;
   ASSERT_TRUE(b->AwaitJobChanges(absl::ZeroDuration(), &missed).ok());
   EXPECT_TRUE(missed) << "the first call cannot know what came before it";
-  const int64_t id = Submit(*a);
+  const int64_t id = InsertJob(*a);
   auto run = a->ClaimJob(id, "a");
   ASSERT_TRUE(run.ok());
-  ASSERT_TRUE(a->RecordProgress(run->job, run->lease, {Event(3), Event(4)}).ok());
+  ASSERT_TRUE(a->RecordProgress(run->job, run->lease, {ProgressEvent(3), ProgressEvent(4)}).ok());
   ASSERT_TRUE(a->RequestCancel(id).ok());
   pb::JobEvent end = StateEvent(pb::JOB_STATE_CANCELLED, "");
   end.set_sequence(5);

@@ -20,12 +20,14 @@
 #include "server/names.h"
 #include "server/store.h"
 #include "tests/postgres/pg_test_cluster.h"
+#include "tests/service/store_test_util.h"
 #include "tests/support/temp_dir.h"
 
 namespace policy_reuse::server {
 namespace {
 
 using ::policy_reuse::testing::PgDatabase;
+using ::policy_reuse::testing::QueuedJob;
 using ::policy_reuse::testing::TempDir;
 using ::testing::HasSubstr;
 
@@ -126,13 +128,9 @@ class StoreCopyTest : public ::testing::TestWithParam<Direction> {
   // A job of `from_` that ends in `state` with `trials` progress events,
   // learning policy job-{n} when it succeeds.
   int64_t RunJob(pb::JobState state, int trials, const std::string& request_id = "") {
-    Store::NewJob in;
-    in.job.set_state(pb::JOB_STATE_QUEUED);
+    Store::NewJob in = QueuedJob(/*skip_library=*/state != pb::JOB_STATE_SUCCEEDED);
     in.job.mutable_spec()->set_domain("domains/maze");
-    in.job.mutable_spec()->set_skip_library(state != pb::JOB_STATE_SUCCEEDED);
     in.job.mutable_spec()->add_candidate_policies("policies/a");
-    in.first_event = StateEvent(pb::JOB_STATE_QUEUED, "submitted");
-    in.first_event.set_sequence(1);
     in.request_id = request_id;
     in.request_fingerprint = request_id.empty() ? "" : "fingerprint of " + request_id;
     bool existed = false;
@@ -267,12 +265,8 @@ TEST_P(StoreCopyTest, EverythingReadsBackTheSameFromTheDestination) {
   auto retried = to_->FindJobByRequestId("req-3", "fingerprint of req-3");
   ASSERT_TRUE(retried.ok()) << retried.status();
   EXPECT_EQ(retried->name(), "jobs/3");
-  Store::NewJob next;
-  next.job.set_state(pb::JOB_STATE_QUEUED);
+  Store::NewJob next = QueuedJob();
   next.job.mutable_spec()->set_domain("domains/maze");
-  next.job.mutable_spec()->set_skip_library(true);
-  next.first_event = StateEvent(pb::JOB_STATE_QUEUED, "submitted");
-  next.first_event.set_sequence(1);
   bool existed = false;
   auto job = to_->InsertJob(next, &existed);
   ASSERT_TRUE(job.ok()) << job.status();
@@ -350,12 +344,7 @@ TEST_P(StoreCopyTest, DamagedSourceRowsAreNamedAndNothingIsWritten) {
 
 TEST_P(StoreCopyTest, QueuedAndRunningJobsAreRefusedOrLeftBehind) {
   ASSERT_NO_FATAL_FAILURE(FillSource());
-  Store::NewJob in;
-  in.job.set_state(pb::JOB_STATE_QUEUED);
-  in.job.mutable_spec()->set_domain("domains/office");
-  in.job.mutable_spec()->set_skip_library(true);
-  in.first_event = StateEvent(pb::JOB_STATE_QUEUED, "submitted");
-  in.first_event.set_sequence(1);
+  const Store::NewJob in = QueuedJob();
   bool existed = false;
   ASSERT_TRUE(from_->InsertJob(in, &existed).ok());
   ASSERT_TRUE(from_->InsertJob(in, &existed).ok());

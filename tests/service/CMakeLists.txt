@@ -27,6 +27,11 @@ target_link_libraries(pr_service_tests PRIVATE pr_core pr_proto pr_test_support 
   GTest::gtest_main GTest::gmock)
 gtest_discover_tests(pr_service_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS service)
 
+# What the in-process store tests share, here and in tests/postgres.
+add_library(pr_store_test_util STATIC store_test_util.cc)
+target_include_directories(pr_store_test_util PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(pr_store_test_util PUBLIC pr_server GTest::gtest)
+
 # In-process tests of the server library's parts that a client cannot see
 # (store options, the job lifecycle on real SQLite files, names, tokens), and
 # regression tests for what the fuzzers found.
@@ -42,6 +47,7 @@ add_executable(pr_server_unit_tests
   wal_checkpointer_test.cc
   store_options_test.cc
 )
-target_link_libraries(pr_server_unit_tests PRIVATE pr_server pr_test_support PkgConfig::SQLITE3
+target_link_libraries(pr_server_unit_tests PRIVATE pr_server pr_store_test_util pr_test_support
+  PkgConfig::SQLITE3
   GTest::gtest_main GTest::gmock)
 gtest_discover_tests(pr_server_unit_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)

@@ -11,10 +11,13 @@
 #include "server/events.h"
 #include "server/job_stream.h"
 #include "server/store.h"
+#include "tests/service/store_test_util.h"
 #include "tests/support/temp_dir.h"
 
 namespace policy_reuse::server {
 namespace {
+
+using ::policy_reuse::testing::QueuedJob;
 
 class EventSinkTest : public ::testing::Test {
  protected:
@@ -22,14 +25,8 @@ class EventSinkTest : public ::testing::Test {
     auto store = Store::Open(dir_.path() + "/library.db");
     ASSERT_TRUE(store.ok()) << store.status();
     store_ = *std::move(store);
-    Store::NewJob in;
-    in.job.set_state(pb::JOB_STATE_QUEUED);
-    in.job.mutable_spec()->set_domain("domains/office");
-    in.job.mutable_spec()->set_skip_library(true);
-    in.first_event = StateEvent(pb::JOB_STATE_QUEUED, "submitted");
-    in.first_event.set_sequence(1);
     bool existed = false;
-    auto inserted = store_->InsertJob(in, &existed);
+    auto inserted = store_->InsertJob(QueuedJob(), &existed);
     ASSERT_TRUE(inserted.ok()) << inserted.status();
     id_ = std::stoll(inserted->name().substr(5));
     auto claimed = store_->ClaimJob(id_, "runner-a");

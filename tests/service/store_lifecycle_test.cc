@@ -12,10 +12,14 @@
 #include "server/events.h"
 #include "server/job_lifecycle.h"
 #include "server/store.h"
+#include "tests/service/store_test_util.h"
 
 namespace policy_reuse::server {
 namespace {
 
+using ::policy_reuse::testing::InsertJob;
+using ::policy_reuse::testing::ProgressEvent;
+using ::policy_reuse::testing::QueuedJob;
 using ::testing::HasSubstr;
 
 class StoreLifecycleTest : public ::testing::Test {
@@ -32,24 +36,7 @@ class StoreLifecycleTest : public ::testing::Test {
     std::filesystem::remove_all(dir_);
   }
 
-  int64_t Insert() {
-    Store::NewJob job;
-    job.job.set_state(pb::JOB_STATE_QUEUED);
-    job.job.mutable_spec()->set_domain("domains/office");
-    job.job.mutable_spec()->set_skip_library(true);
-    job.first_event = StateEvent(pb::JOB_STATE_QUEUED, "submitted");
-    job.first_event.set_sequence(1);
-    bool existed = false;
-    auto inserted = store_->InsertJob(job, &existed);
-    EXPECT_TRUE(inserted.ok()) << inserted.status();
-    return std::stoll(inserted->name().substr(5));
-  }
-
-  pb::JobEvent Event(int64_t sequence) {
-    pb::JobEvent e = StateEvent(pb::JOB_STATE_RUNNING, "progress");
-    e.set_sequence(sequence);
-    return e;
-  }
+  int64_t Insert() { return InsertJob(*store_); }
 
   std::string dir_;
   std::unique_ptr<Store> store_;
@@ -78,9 +65,9 @@ TEST_F(StoreLifecycleTest, AStaleRunCanNeverWrite) {
   EXPECT_EQ(second->lease.generation, 2);
   EXPECT_EQ(second->job.restarts(), 1);
 
-  EXPECT_TRUE(
-      absl::IsAborted(store_->RecordProgress(first->job, first->lease, {Event(3)}).status()));
-  ASSERT_TRUE(store_->RecordProgress(second->job, second->lease, {Event(3)}).ok());
+  EXPECT_TRUE(absl::IsAborted(
+      store_->RecordProgress(first->job, first->lease, {ProgressEvent(3)}).status()));
+  ASSERT_TRUE(store_->RecordProgress(second->job, second->lease, {ProgressEvent(3)}).ok());
   pb::Job done = second->job;
   done.set_state(pb::JOB_STATE_SUCCEEDED);
   pb::JobEvent end = StateEvent(pb::JOB_STATE_SUCCEEDED, "");
@@ -149,12 +136,8 @@ TEST_F(StoreLifecycleTest, ACancelRequestedBeforeAStopEndsTheJobAtRecovery) {
 }
 
 TEST_F(StoreLifecycleTest, AFinishedJobNoLongerHoldsItsPolicyId) {
-  Store::NewJob in;
-  in.job.set_state(pb::JOB_STATE_QUEUED);
-  in.job.mutable_spec()->set_domain("domains/office");
+  Store::NewJob in = QueuedJob(/*skip_library=*/false);
   in.job.mutable_spec()->set_policy_id("kept");
-  in.first_event = StateEvent(pb::JOB_STATE_QUEUED, "submitted");
-  in.first_event.set_sequence(1);
   bool existed = false;
   auto inserted = store_->InsertJob(in, &existed);
   ASSERT_TRUE(inserted.ok()) << inserted.status();
