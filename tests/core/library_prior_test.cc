@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "common/converged_policy.h"
 #include "common/office.h"
 #include "common/parallel.h"
@@ -126,7 +127,7 @@ TEST(LibraryPriorTest, TenThousandPoliciesSelectANearPolicyWithTheDefaultRequest
   Rng rng = MakeRng(10000, 0);
   for (int k = 0; k < 10000; ++k) {
     const Cell goal = map.CellAt(cells[UniformIndex(rng, cells.size())]);
-    library.push_back(Entry("p" + std::to_string(k), {goal}));
+    library.push_back(Entry(absl::StrCat("p", k), {goal}));
   }
   for (int k = 0; k < 100; ++k) library.push_back(Entry("elsewhere", {{1, 1}}, 1000));
   int nearest = 1 << 30;

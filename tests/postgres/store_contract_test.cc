@@ -244,19 +244,22 @@ TEST_P(StoreContractTest, PolicyListsFilterByDomainGoalsAndLabelsAndPage) {
     } while (!after.empty());
     return out;
   };
+  // Every field named: PolicyFilter has no default member initializers, so
+  // leaving one out draws g++'s -Wmissing-field-initializers.
   EXPECT_THAT(ids({}),
               ::testing::ElementsAre("policies/a", "policies/b", "policies/c", "policies/d"));
-  EXPECT_THAT(ids({.domain_id = "office"}),
+  EXPECT_THAT(ids({.domain_id = "office", .goals_key = "", .labels = {}}),
               ::testing::ElementsAre("policies/a", "policies/b", "policies/c"));
   pb::Task goal;
   goal.add_goals()->set_x(1);
   goal.mutable_goals(0)->set_y(2);
-  EXPECT_THAT(ids({.goals_key = GoalsKey(goal)}),
+  EXPECT_THAT(ids({.domain_id = "", .goals_key = GoalsKey(goal), .labels = {}}),
               ::testing::ElementsAre("policies/a", "policies/b", "policies/d"));
-  EXPECT_THAT(ids({.domain_id = "office", .labels = {{"team", "nav"}}}),
+  EXPECT_THAT(ids({.domain_id = "office", .goals_key = "", .labels = {{"team", "nav"}}}),
               ::testing::ElementsAre("policies/a", "policies/b"));
-  EXPECT_THAT(ids({.labels = {{"team", "nav"}, {"v", "2"}}}), ::testing::ElementsAre("policies/b"));
-  EXPECT_TRUE(ids({.labels = {{"team", "none"}}}).empty());
+  EXPECT_THAT(ids({.domain_id = "", .goals_key = "", .labels = {{"team", "nav"}, {"v", "2"}}}),
+              ::testing::ElementsAre("policies/b"));
+  EXPECT_TRUE(ids({.domain_id = "", .goals_key = "", .labels = {{"team", "none"}}}).empty());
   auto of_office = store_->PolicyIdsOfDomain("office");
   ASSERT_TRUE(of_office.ok());
   EXPECT_THAT(*of_office, ::testing::ElementsAre("a", "b", "c"));

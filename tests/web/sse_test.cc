@@ -171,7 +171,7 @@ TEST(SseShutdownTest, ShutdownEndsAnIdleStream) {
   std::thread reader([&] {
     auto c = server.Client();
     c->set_read_timeout(30);
-    read = ReadEvents(*c, "/api/jobs/2/events", {}, [&](const SseMessage& m) {
+    read = ReadEvents(*c, "/api/jobs/2/events", {}, [&](const SseMessage& /*m*/) {
       open = true;  // Its first event, QUEUED.
       return false;
     });
