@@ -34,19 +34,6 @@ PrserverExit Copy(const TempDir& dir, const std::string& from, const std::string
   return RunPrserverToExit(args, dir.path() + "/copy.stderr", absl::Seconds(60));
 }
 
-std::string ExportBinary(pb::PolicyReuse::Stub& stub, const std::string& name) {
-  pb::ExportPolicyRequest request;
-  request.set_name(name);
-  request.set_format(pb::EXPORT_FORMAT_BINARY);
-  grpc::ClientContext context;
-  auto reader = stub.ExportPolicy(&context, request);
-  std::string out;
-  for (pb::ExportPolicyResponse chunk; reader->Read(&chunk);) out += chunk.data();
-  const grpc::Status s = reader->Finish();
-  EXPECT_TRUE(s.ok()) << name << ": " << s.error_message();
-  return out;
-}
-
 // What a client reads from a server: every domain, policy (with its
 // exported bytes), job and job's event stream.
 struct Library {

@@ -46,14 +46,6 @@ void ExpectEachTrialOnce(const std::vector<pb::JobEvent>& events, int trials) {
 // learned values carry no path to the goal, so most trials run all H = 1000
 // steps (seconds of work in all), while the tests act after a few hundred
 // events (milliseconds).
-pb::JobSpec SlowSpec(int trials, uint64_t seed) {
-  pb::JobSpec spec = OfficeSpec(12, 15, seed);
-  spec.mutable_total_trials()->set_value(trials);
-  spec.mutable_horizon()->set_value(1000);
-  spec.mutable_gamma()->set_value(0);
-  for (int i = 1; i <= 4; ++i) spec.add_candidate_policies("policies/omega" + std::to_string(i));
-  return spec;
-}
 
 // A prserver (one worker) on a fresh database of the cluster at `cluster`.
 class PostgresServerTest : public ::testing::Test {
@@ -125,7 +117,7 @@ TEST_F(PostgresServiceTest, AJobLearnsBitForBitWhatItLearnsOnSqlite) {
 
 TEST_F(PostgresServiceTest, RunningAndQueuedJobsFinishAfterAGracefulRestart) {
   ImportOfficeLibrary(*stub_);
-  pb::JobSpec long_spec = SlowSpec(15000, 11);
+  pb::JobSpec long_spec = SlowReuseSpec(15000, 11);
   long_spec.set_policy_id("long");
   const pb::Job running = Submit(*stub_, long_spec);
   pb::JobSpec short_spec = OfficeSpec(10, 17, 12);
@@ -155,7 +147,7 @@ TEST_F(PostgresServiceTest, RunningAndQueuedJobsFinishAfterAGracefulRestart) {
 
 TEST_F(PostgresServiceTest, ARunningJobSurvivesACrashOfTheServer) {
   ImportOfficeLibrary(*stub_);
-  const pb::Job job = Submit(*stub_, SlowSpec(20000, 13));
+  const pb::Job job = Submit(*stub_, SlowReuseSpec(20000, 13));
   const WatchResult before = Watch(*stub_, job.name(), 0, 1000);
   ASSERT_EQ(before.events.size(), 1000u);
   server_->Kill();
@@ -173,7 +165,7 @@ TEST_F(PostgresServiceTest, ARunningJobSurvivesACrashOfTheServer) {
 
 TEST_F(PostgresServiceTest, ACancelledRunningJobEndsCancelledWithoutAPolicy) {
   ImportOfficeLibrary(*stub_);
-  pb::JobSpec spec = SlowSpec(1000000, 14);
+  pb::JobSpec spec = SlowReuseSpec(1000000, 14);
   spec.set_policy_id("never");
   const pb::Job job = Submit(*stub_, spec);
   ASSERT_EQ(Watch(*stub_, job.name(), 0, 50).events.size(), 50u);
@@ -245,7 +237,7 @@ class PostgresRestartTest : public PostgresServerTest {
 
 TEST_F(PostgresRestartTest, ARunningJobGoesOnAcrossARestartOfTheDatabase) {
   ImportOfficeLibrary(*stub_);
-  pb::JobSpec spec = SlowSpec(60000, 15);
+  pb::JobSpec spec = SlowReuseSpec(60000, 15);
   spec.set_policy_id("through");
   const pb::Job job = Submit(*stub_, spec);
   const WatchResult before = Watch(*stub_, job.name(), 0, 300);
@@ -253,11 +245,7 @@ TEST_F(PostgresRestartTest, ARunningJobGoesOnAcrossARestartOfTheDatabase) {
   ASSERT_EQ(Cluster("restart"), 0);
   // Read back through a store whose sessions all ended: still running, so
   // the restart came in the middle of the run.
-  grpc::ClientContext context;
-  pb::GetJobRequest get;
-  get.set_name(job.name());
-  pb::Job during;
-  ASSERT_TRUE(stub_->GetJob(&context, get, &during).ok());
+  const pb::Job during = GetJob(*stub_, job.name());
   ASSERT_EQ(during.state(), pb::JOB_STATE_RUNNING) << "the job ended before the restart";
   const pb::Job done = WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(done.restarts(), 0) << "the job was to go on, not to start over";

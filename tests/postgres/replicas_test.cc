@@ -34,25 +34,11 @@ constexpr int kReplicas = 3;
 // Short, so that a killed replica's jobs move on quickly.
 constexpr char kLeaseFlag[] = "--lease_seconds=1";
 
-// Slow by construction (gamma 0: most trials run all H = 1000 steps), so a
-// test acts while the job runs.
+// Slow by construction, so a test acts while the job runs.
 pb::JobSpec SlowSpec(int trials, uint64_t seed, const std::string& policy_id) {
-  pb::JobSpec spec = OfficeSpec(12, 15, seed);
-  spec.mutable_total_trials()->set_value(trials);
-  spec.mutable_horizon()->set_value(1000);
-  spec.mutable_gamma()->set_value(0);
-  for (int i = 1; i <= 4; ++i) spec.add_candidate_policies("policies/omega" + std::to_string(i));
+  pb::JobSpec spec = SlowReuseSpec(trials, seed);
   spec.set_policy_id(policy_id);
   return spec;
-}
-
-pb::Job GetJob(pb::PolicyReuse::Stub& stub, const std::string& name) {
-  grpc::ClientContext context;
-  pb::GetJobRequest request;
-  request.set_name(name);
-  pb::Job job;
-  EXPECT_TRUE(stub.GetJob(&context, request, &job).ok());
-  return job;
 }
 
 // (trial, gain, steps) of every trial event: what two runs of one spec

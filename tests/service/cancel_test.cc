@@ -9,22 +9,6 @@ namespace {
 class CancelTest : public ServiceTest {
  protected:
   CancelTest() : ServiceTest({"--workers=1"}) {}
-
-  pb::Job Cancel(const std::string& name, grpc::Status* status) {
-    grpc::ClientContext context;
-    pb::CancelJobRequest request;
-    request.set_name(name);
-    pb::Job job;
-    *status = stub_->CancelJob(&context, request, &job);
-    return job;
-  }
-
-  int PolicyCount() {
-    grpc::ClientContext context;
-    pb::ListPoliciesResponse response;
-    EXPECT_TRUE(stub_->ListPolicies(&context, pb::ListPoliciesRequest(), &response).ok());
-    return response.policies_size();
-  }
 };
 
 TEST_F(CancelTest, RunningAndQueuedJobsEndCancelled) {
@@ -38,17 +22,18 @@ TEST_F(CancelTest, RunningAndQueuedJobsEndCancelled) {
   ASSERT_EQ(started.events.size(), 50u);
   EXPECT_EQ(CountTrialEvents(started.events), 48);
 
-  grpc::Status status;
-  const pb::Job q = Cancel(queued.name(), &status);
+  pb::Job q;
+  grpc::Status status = Cancel(*stub_, queued.name(), &q);
   ASSERT_TRUE(status.ok()) << status.error_message();
   EXPECT_EQ(q.state(), pb::JOB_STATE_CANCELLED);
 
-  const pb::Job r = Cancel(running.name(), &status);
+  pb::Job r;
+  status = Cancel(*stub_, running.name(), &r);
   ASSERT_TRUE(status.ok()) << status.error_message();
   EXPECT_EQ(r.state(), pb::JOB_STATE_CANCELLED);
   EXPECT_LT(r.progress().trials_done(), 1000000);
   EXPECT_FALSE(r.has_result() && !r.result().learned_policy().empty());
-  EXPECT_EQ(PolicyCount(), 0);
+  EXPECT_EQ(PolicyCount(*stub_), 0);
 
   const WatchResult all = Watch(*stub_, running.name());
   ASSERT_TRUE(all.status.ok());
@@ -59,10 +44,10 @@ TEST_F(CancelTest, RunningAndQueuedJobsEndCancelled) {
   EXPECT_EQ(queued_events.events[1].state_change().state(), pb::JOB_STATE_CANCELLED);
 
   // Ended jobs cannot be cancelled again.
-  Cancel(running.name(), &status);
+  status = Cancel(*stub_, running.name());
   EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_NE(status.error_message().find("CANCELLED"), std::string::npos);
-  Cancel("jobs/12345", &status);
+  status = Cancel(*stub_, "jobs/12345");
   EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
 }
 
@@ -80,9 +65,7 @@ TEST_F(CancelTest, OnlyEndedJobsCanBeDeleted) {
   const grpc::Status busy = remove(running.name());
   EXPECT_EQ(busy.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_NE(busy.error_message().find("cancel it"), std::string::npos);
-  grpc::Status status;
-  Cancel(running.name(), &status);
-  ASSERT_TRUE(status.ok());
+  ASSERT_TRUE(Cancel(*stub_, running.name()).ok());
   EXPECT_TRUE(remove(running.name()).ok());
   EXPECT_EQ(remove(running.name()).error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_EQ(remove("jobs/x").error_code(), grpc::StatusCode::INVALID_ARGUMENT);

@@ -15,25 +15,6 @@
 namespace policy_reuse::testing {
 namespace {
 
-std::string OpenMap(int w, int h) {
-  std::string text;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) text += (x == 0 || y == 0 || x == w - 1 || y == h - 1) ? '#' : '.';
-    text += '\n';
-  }
-  return text;
-}
-
-void CreateDomain(pb::PolicyReuse::Stub& stub, const std::string& id, const std::string& map) {
-  pb::CreateDomainRequest request;
-  request.set_domain_id(id);
-  request.mutable_domain()->set_map_text(map);
-  grpc::ClientContext context;
-  pb::Domain out;
-  const grpc::Status s = stub.CreateDomain(&context, request, &out);
-  ASSERT_TRUE(s.ok()) << s.error_message();
-}
-
 // A table whose every value differs, so a lost, repeated or reordered chunk
 // changes the bytes.
 QTable DistinctTable(int num_states) {
@@ -65,24 +46,11 @@ std::vector<pb::ImportPolicyRequest> Stream(pb::ImportPolicyRequest first, const
   return messages;
 }
 
-std::string ExportBinary(pb::PolicyReuse::Stub& stub, const std::string& name) {
-  pb::ExportPolicyRequest request;
-  request.set_name(name);
-  request.set_format(pb::EXPORT_FORMAT_BINARY);
-  grpc::ClientContext context;
-  auto reader = stub.ExportPolicy(&context, request);
-  std::string out;
-  for (pb::ExportPolicyResponse chunk; reader->Read(&chunk);) out += chunk.data();
-  const grpc::Status s = reader->Finish();
-  EXPECT_TRUE(s.ok()) << s.error_message();
-  return out;
-}
-
 class ImportTest : public ServiceTest {};
 
 // Default flags: --max_message_bytes 16 MiB, --max_import_bytes 64 MiB.
 TEST_F(ImportTest, ALargestDomainTableImportsAndExportsByteIdentical) {
-  CreateDomain(*stub_, "huge", OpenMap(1024, 1024));
+  ASSERT_TRUE(CreateDomain(*stub_, "huge", OpenMap(1024, 1024)).ok());
   const std::string binary = EncodeQTableBinary(DistinctTable(1024 * 1024));
   ASSERT_GT(binary.size(), size_t{32} << 20);  // Twice the per-message limit.
   pb::Policy imported;
@@ -104,8 +72,8 @@ class ImportLimitsTest : public ServiceTest {
 };
 
 TEST_F(ImportLimitsTest, TheStreamsRulesAndTotalLimitNameTheField) {
-  CreateDomain(*stub_, "small", OpenMap(40, 40));  // 1600 states: 51,220 bytes.
-  CreateDomain(*stub_, "large", OpenMap(60, 60));  // 3600 states: 115,220 bytes.
+  ASSERT_TRUE(CreateDomain(*stub_, "small", OpenMap(40, 40)).ok());  // 1600 states: 51,220 bytes.
+  ASSERT_TRUE(CreateDomain(*stub_, "large", OpenMap(60, 60)).ok());  // 3600 states: 115,220 bytes.
   const QTable small = DistinctTable(1600);
   const std::string small_binary = EncodeQTableBinary(small);
   const std::string large_binary = EncodeQTableBinary(DistinctTable(3600));
@@ -179,7 +147,7 @@ TEST_F(ImportLimitsTest, TheStreamsRulesAndTotalLimitNameTheField) {
   whole.set_data(small_binary);
   pb::Policy in_one;
   ASSERT_TRUE(ImportStream(*stub_, {whole}, &in_one).ok());
-  CreateDomain(*stub_, "tiny", OpenMap(20, 20));  // JSON is bigger: 400 states.
+  ASSERT_TRUE(CreateDomain(*stub_, "tiny", OpenMap(20, 20)).ok());  // JSON is bigger: 400 states.
   const QTable tiny = DistinctTable(400);
   auto json_first = Metadata("json", "domains/tiny", 5, 5);
   json_first.set_format(pb::EXPORT_FORMAT_JSON);
@@ -194,7 +162,7 @@ TEST_F(ImportLimitsTest, TheStreamsRulesAndTotalLimitNameTheField) {
 }
 
 TEST_F(ImportLimitsTest, ConcurrentStreamsAreBounded) {
-  CreateDomain(*stub_, "small", OpenMap(40, 40));
+  ASSERT_TRUE(CreateDomain(*stub_, "small", OpenMap(40, 40)).ok());
   const std::string binary = EncodeQTableBinary(DistinctTable(1600));
   // A first stream that stays open holds the only place. Until its handler
   // runs, a probe may still get in, and if the probe holds the place just

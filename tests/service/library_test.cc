@@ -14,15 +14,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-grpc::Status TrySubmit(pb::PolicyReuse::Stub& stub, const pb::JobSpec& spec, pb::Job* job,
-                       const std::string& request_id = "") {
-  pb::SubmitTaskRequest request;
-  *request.mutable_spec() = spec;
-  request.set_request_id(request_id);
-  grpc::ClientContext context;
-  return stub.SubmitTask(&context, request, job);
-}
-
 grpc::Status TryImport(pb::PolicyReuse::Stub& stub, const std::string& id, const QTable& q) {
   pb::Policy response;
   return TryImportOffice(stub, id, 3, 3, q, &response);

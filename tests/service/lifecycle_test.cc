@@ -32,34 +32,6 @@ void ExecSql(const std::string& db_path, const std::string& sql) {
   sqlite3_close(db);
 }
 
-pb::Job GetJob(pb::PolicyReuse::Stub& stub, const std::string& name) {
-  grpc::ClientContext context;
-  pb::GetJobRequest request;
-  request.set_name(name);
-  pb::Job job;
-  EXPECT_TRUE(stub.GetJob(&context, request, &job).ok());
-  return job;
-}
-
-grpc::Status Cancel(pb::PolicyReuse::Stub& stub, const std::string& name, pb::Job* job) {
-  grpc::ClientContext context;
-  pb::CancelJobRequest request;
-  request.set_name(name);
-  return stub.CancelJob(&context, request, job);
-}
-
-// Polls until the job has done at least `trials` trials.
-pb::Job WaitForTrials(pb::PolicyReuse::Stub& stub, const std::string& name, int trials) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  for (;;) {
-    pb::Job job = GetJob(stub, name);
-    if (job.progress().trials_done() >= trials || std::chrono::steady_clock::now() > deadline) {
-      return job;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-}
-
 bool IsTerminalState(const pb::JobEvent& e) {
   const pb::JobState s = e.state_change().state();
   return s == pb::JOB_STATE_SUCCEEDED || s == pb::JOB_STATE_FAILED || s == pb::JOB_STATE_CANCELLED;

@@ -17,26 +17,6 @@
 namespace policy_reuse::testing {
 namespace {
 
-// An open w x h map: walls around, every inner cell free.
-std::string OpenMap(int w, int h) {
-  std::string text;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) text += (x == 0 || y == 0 || x == w - 1 || y == h - 1) ? '#' : '.';
-    text += '\n';
-  }
-  return text;
-}
-
-grpc::Status CreateDomain(pb::PolicyReuse::Stub& stub, const std::string& id,
-                          const std::string& map) {
-  pb::CreateDomainRequest request;
-  request.set_domain_id(id);
-  request.mutable_domain()->set_map_text(map);
-  grpc::ClientContext context;
-  pb::Domain out;
-  return stub.CreateDomain(&context, request, &out);
-}
-
 // A task with the first n inner cells of an open map of width w as goals.
 pb::Task ManyGoals(int n, int w) {
   pb::Task task;

@@ -5,10 +5,8 @@
 // near-duplicate and keeps a novel policy, a prq job restarted mid-run ends
 // with the result of an uninterrupted one, and bad values are
 // INVALID_ARGUMENT naming the field.
-#include <chrono>
 #include <cstdlib>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "common/office.h"
@@ -22,30 +20,7 @@ namespace {
 using ::testing::AnyOf;
 using ::testing::HasSubstr;
 
-class MethodsTest : public ServiceTest {
- protected:
-  pb::Job RunToEnd(const pb::JobSpec& spec) {
-    const pb::Job job = Submit(*stub_, spec);
-    return WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
-  }
-
-  grpc::Status TrySubmit(const pb::JobSpec& spec) {
-    pb::SubmitTaskRequest request;
-    *request.mutable_spec() = spec;
-    grpc::ClientContext context;
-    pb::Job job;
-    return stub_->SubmitTask(&context, request, &job);
-  }
-
-  int PolicyCount() {
-    pb::ListPoliciesRequest request;
-    request.set_page_size(1000);
-    grpc::ClientContext context;
-    pb::ListPoliciesResponse response;
-    EXPECT_TRUE(stub_->ListPolicies(&context, request, &response).ok());
-    return response.policies_size();
-  }
-};
+class MethodsTest : public ServiceTest {};
 
 pb::JobSpec MethodSpec(pb::ReuseMethod method, uint64_t seed = 7) {
   pb::JobSpec spec = OfficeSpec(12, 15, seed);
@@ -59,7 +34,7 @@ TEST_F(MethodsTest, EveryMethodSucceedsWithItsCandidateReport) {
   for (const pb::ReuseMethod method : {pb::REUSE_METHOD_TABLE2, pb::REUSE_METHOD_PRQ,
                                        pb::REUSE_METHOD_BANDIT, pb::REUSE_METHOD_SCRATCH}) {
     SCOPED_TRACE(pb::ReuseMethod_Name(method));
-    const pb::Job job = RunToEnd(MethodSpec(method));
+    const pb::Job job = RunToEnd(*stub_, MethodSpec(method));
     ASSERT_EQ(job.state(), pb::JOB_STATE_SUCCEEDED) << job.error().message();
     const pb::JobResult& r = job.result();
     EXPECT_EQ(r.method(), method);
@@ -102,7 +77,7 @@ TEST_F(MethodsTest, EveryMethodSucceedsWithItsCandidateReport) {
 
 TEST_F(MethodsTest, PrqOnOfficePicksPi4OrPi1) {
   ImportOfficeLibrary(*stub_);
-  const pb::Job job = RunToEnd(MethodSpec(pb::REUSE_METHOD_PRQ, 3));
+  const pb::Job job = RunToEnd(*stub_, MethodSpec(pb::REUSE_METHOD_PRQ, 3));
   ASSERT_EQ(job.state(), pb::JOB_STATE_SUCCEEDED) << job.error().message();
   EXPECT_THAT(job.result().chosen_policy(), AnyOf("policies/omega4", "policies/omega1"));
   // Its trial events name the policy that acted: past ones, and Pi_Omega
@@ -135,7 +110,7 @@ TEST_F(MethodsTest, DefaultSubmitOnALibraryLargerThanKsUsesThePrior) {
   ImportOffice(*stub_, "near", 12, 14, ConvergedOfficePolicy(4));
   pb::JobSpec spec = OfficeSpec(12, 15);
   spec.set_skip_library(true);
-  const pb::Job job = RunToEnd(spec);
+  const pb::Job job = RunToEnd(*stub_, spec);
   ASSERT_EQ(job.state(), pb::JOB_STATE_SUCCEEDED) << job.error().message();
   const pb::JobSpec& normalized = job.spec();
   ASSERT_TRUE(normalized.has_prior());
@@ -159,13 +134,13 @@ TEST_F(MethodsTest, DefaultSubmitOnALibraryLargerThanKsUsesThePrior) {
 
 TEST_F(MethodsTest, NovelDropsANearDuplicateAndKeepsANovelPolicy) {
   ImportOfficeLibrary(*stub_);
-  const int before = PolicyCount();
+  const int before = PolicyCount(*stub_);
   // Omega_4 again, with its own policy in the library.
   const Task omega4 = OfficePastTask(4);
   pb::JobSpec duplicate = OfficeSpec(omega4.goals[0].x, omega4.goals[0].y, 1);
   duplicate.set_method(pb::REUSE_METHOD_PRQ);
   duplicate.set_library(pb::LIBRARY_RULE_NOVEL);
-  const pb::Job dropped = RunToEnd(duplicate);
+  const pb::Job dropped = RunToEnd(*stub_, duplicate);
   ASSERT_EQ(dropped.state(), pb::JOB_STATE_SUCCEEDED) << dropped.error().message();
   const pb::LibraryDecision& d = dropped.result().library_decision();
   EXPECT_EQ(d.rule(), pb::LIBRARY_RULE_NOVEL);
@@ -174,7 +149,7 @@ TEST_F(MethodsTest, NovelDropsANearDuplicateAndKeepsANovelPolicy) {
   EXPECT_EQ(d.max_past_policy(), "policies/omega4") << d.reason();
   EXPECT_GE(d.max_past_w(), d.threshold());
   EXPECT_TRUE(dropped.result().learned_policy().empty());
-  EXPECT_EQ(PolicyCount(), before);
+  EXPECT_EQ(PolicyCount(*stub_), before);
 
   // Omega with only the two far policies: novel, kept, the decision on it.
   pb::JobSpec far = OfficeSpec(12, 15, 1);
@@ -182,7 +157,7 @@ TEST_F(MethodsTest, NovelDropsANearDuplicateAndKeepsANovelPolicy) {
   far.set_library(pb::LIBRARY_RULE_NOVEL);
   far.add_candidate_policies("policies/omega2");
   far.add_candidate_policies("policies/omega3");
-  const pb::Job kept = RunToEnd(far);
+  const pb::Job kept = RunToEnd(*stub_, far);
   ASSERT_EQ(kept.state(), pb::JOB_STATE_SUCCEEDED) << kept.error().message();
   EXPECT_TRUE(kept.result().library_decision().keep()) << kept.result().library_decision().reason();
   ASSERT_FALSE(kept.result().learned_policy().empty());
@@ -193,40 +168,31 @@ TEST_F(MethodsTest, NovelDropsANearDuplicateAndKeepsANovelPolicy) {
   ASSERT_TRUE(stub_->GetPolicy(&context, get, &policy).ok());
   EXPECT_TRUE(policy.library_decision().keep());
   EXPECT_EQ(policy.library_decision().reason(), kept.result().library_decision().reason());
-  EXPECT_EQ(PolicyCount(), before + 1);
+  EXPECT_EQ(PolicyCount(*stub_), before + 1);
 }
 
 TEST_F(MethodsTest, NeverStoresNothingAndSaysWhy) {
   ImportOfficeLibrary(*stub_);
-  const int before = PolicyCount();
+  const int before = PolicyCount(*stub_);
   pb::JobSpec spec = OfficeSpec(12, 15);
   spec.set_library(pb::LIBRARY_RULE_NEVER);
-  const pb::Job job = RunToEnd(spec);
+  const pb::Job job = RunToEnd(*stub_, spec);
   ASSERT_EQ(job.state(), pb::JOB_STATE_SUCCEEDED) << job.error().message();
   EXPECT_FALSE(job.result().library_decision().keep());
   EXPECT_EQ(job.result().library_decision().rule(), pb::LIBRARY_RULE_NEVER);
   EXPECT_TRUE(job.result().learned_policy().empty());
-  EXPECT_EQ(PolicyCount(), before);
+  EXPECT_EQ(PolicyCount(*stub_), before);
 }
 
 TEST_F(MethodsTest, RestartedPrqJobEndsAsAnUninterruptedOne) {
   ImportOfficeLibrary(*stub_);
   pb::JobSpec spec = MethodSpec(pb::REUSE_METHOD_PRQ, 11);
   spec.mutable_total_trials()->set_value(400'000);
-  const pb::Job reference = RunToEnd(spec);
+  const pb::Job reference = RunToEnd(*stub_, spec);
   ASSERT_EQ(reference.state(), pb::JOB_STATE_SUCCEEDED) << reference.error().message();
 
   const pb::Job job = Submit(*stub_, spec);
-  // Restart while it runs.
-  for (int i = 0; i < 3000; ++i) {
-    grpc::ClientContext context;
-    pb::GetJobRequest get;
-    get.set_name(job.name());
-    pb::Job now;
-    ASSERT_TRUE(stub_->GetJob(&context, get, &now).ok());
-    if (now.progress().trials_done() > 1000) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
+  WaitForTrials(*stub_, job.name(), 1001);  // Restart while it runs.
   Restart();
   const pb::Job resumed = WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
   ASSERT_EQ(resumed.state(), pb::JOB_STATE_SUCCEEDED) << resumed.error().message();
@@ -248,7 +214,7 @@ TEST_F(MethodsTest, RestartedPrqJobEndsAsAnUninterruptedOne) {
 TEST_F(MethodsTest, BadValuesAreInvalidArgumentNamingTheField) {
   ImportOfficeLibrary(*stub_);
   const auto expect_invalid = [&](const pb::JobSpec& spec, const std::string& field) {
-    const grpc::Status s = TrySubmit(spec);
+    const grpc::Status s = TrySubmit(*stub_, spec);
     EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << field;
     EXPECT_THAT(s.error_message(), HasSubstr(field));
   };

@@ -28,19 +28,10 @@ class RestartTest : public ServiceTest {
 
 TEST_F(RestartTest, RunningAndQueuedJobsFinishAfterGracefulRestart) {
   ImportOfficeLibrary(*stub_);
-  pb::JobSpec long_spec = OfficeSpec(12, 15, 11);
-  // Slow by construction, not by the machine's speed: with gamma 0 the
-  // learned values carry no path to the goal, so most of the 15,000 trials
-  // run all H = 1000 steps (seconds of work), while the restart below comes
-  // after 400 events (milliseconds).
-  long_spec.mutable_total_trials()->set_value(15000);
-  long_spec.mutable_horizon()->set_value(1000);
-  long_spec.mutable_gamma()->set_value(0);
+  // Seconds of work, while the restart below comes after 400 events
+  // (milliseconds); the rerun below reuses the same four candidates.
+  pb::JobSpec long_spec = SlowReuseSpec(15000, 11);
   long_spec.set_policy_id("long");
-  // Named, so the rerun below reuses the same library although more
-  // policies have joined it by then.
-  for (int i = 1; i <= 4; ++i)
-    long_spec.add_candidate_policies("policies/omega" + std::to_string(i));
   const pb::Job running = Submit(*stub_, long_spec);
   pb::JobSpec short_spec = OfficeSpec(10, 17, 12);
   short_spec.set_policy_id("short");

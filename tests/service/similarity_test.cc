@@ -5,10 +5,8 @@
 // the same seed gives the same matrix, also across a restart; a stored
 // matrix ranks the library for the prior; bad requests are INVALID_ARGUMENT
 // naming the field.
-#include <chrono>
 #include <cmath>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "common/converged_policy.h"
@@ -59,21 +57,8 @@ class SimilarityTest : public ServiceTest {
     ImportOfficeLibrary(*stub_);
   }
 
-  pb::Job RunToEnd(const pb::JobSpec& spec) {
-    const pb::Job job = Submit(*stub_, spec);
-    return WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
-  }
-
-  grpc::Status TrySubmit(const pb::JobSpec& spec) {
-    pb::SubmitTaskRequest request;
-    *request.mutable_spec() = spec;
-    grpc::ClientContext context;
-    pb::Job job;
-    return stub_->SubmitTask(&context, request, &job);
-  }
-
   void ExpectInvalid(const pb::JobSpec& spec, const std::string& field) {
-    const grpc::Status s = TrySubmit(spec);
+    const grpc::Status s = TrySubmit(*stub_, spec);
     EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
         << field << ": " << s.error_message();
     EXPECT_THAT(s.error_message(), HasSubstr(field));
@@ -82,7 +67,7 @@ class SimilarityTest : public ServiceTest {
 
 TEST_F(SimilarityTest, OfficeMatrixShowsThePapersStructure) {
   ImportOfficeWithOmega();
-  const pb::Job job = RunToEnd(SimilaritySpec());
+  const pb::Job job = RunToEnd(*stub_, SimilaritySpec());
   ASSERT_EQ(job.state(), pb::JOB_STATE_SUCCEEDED) << job.error().message();
   // Every policy of the domain, in id order, filled in.
   ASSERT_EQ(job.spec().candidate_policies_size(), 5);
@@ -169,25 +154,17 @@ TEST_F(SimilarityTest, SameSeedSameMatrixAlsoAcrossARestart) {
   // Another seed, another matrix.
   pb::JobSpec other = spec;
   other.mutable_seed()->set_value(6);
-  const pb::Job third = RunToEnd(other);
+  const pb::Job third = RunToEnd(*stub_, other);
   EXPECT_NE(third.result().similarity_matrix().mean(0), reference.mean(0));
 
   // Restarted mid-run: starts over from the seed, ends with the same matrix
   // and one gapless sequence of events.
   pb::JobSpec slow = spec;
   slow.mutable_similarity()->mutable_trials()->set_value(4000);
-  const pb::Job slow_reference = RunToEnd(slow);
+  const pb::Job slow_reference = RunToEnd(*stub_, slow);
   ASSERT_EQ(slow_reference.state(), pb::JOB_STATE_SUCCEEDED);
   const pb::Job job = Submit(*stub_, slow);
-  for (int i = 0; i < 2000; ++i) {
-    grpc::ClientContext context;
-    pb::GetJobRequest get;
-    get.set_name(job.name());
-    pb::Job now;
-    ASSERT_TRUE(stub_->GetJob(&context, get, &now).ok());
-    if (now.progress().trials_done() > 0) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
+  WaitForTrials(*stub_, job.name(), 1);
   Restart();
   const pb::Job resumed = WaitForState(*stub_, job.name(), pb::JOB_STATE_SUCCEEDED);
   ASSERT_EQ(resumed.state(), pb::JOB_STATE_SUCCEEDED) << resumed.error().message();
@@ -206,7 +183,7 @@ TEST_F(SimilarityTest, AStoredMatrixRanksTheLibraryForThePrior) {
   // Goal distance alone ranks it first; the measured matrix does not.
   ImportOfficeLibrary(*stub_);
   ImportOffice(*stub_, "decoy", 12, 14, ConvergedOfficePolicy(2));
-  const pb::Job matrix = RunToEnd(SimilaritySpec(100, 5, 9));
+  const pb::Job matrix = RunToEnd(*stub_, SimilaritySpec(100, 5, 9));
   ASSERT_EQ(matrix.state(), pb::JOB_STATE_SUCCEEDED) << matrix.error().message();
   const pb::SimilarityMatrix& m = matrix.result().similarity_matrix();
   ASSERT_EQ(m.policies(0), "policies/decoy");
@@ -217,13 +194,13 @@ TEST_F(SimilarityTest, AStoredMatrixRanksTheLibraryForThePrior) {
   spec.mutable_total_trials()->set_value(200);
   spec.mutable_selection_trials()->set_value(4);
   spec.set_skip_library(true);
-  const pb::Job by_distance = RunToEnd(spec);
+  const pb::Job by_distance = RunToEnd(*stub_, spec);
   ASSERT_EQ(by_distance.state(), pb::JOB_STATE_SUCCEEDED) << by_distance.error().message();
   ASSERT_EQ(by_distance.spec().candidate_policies_size(), 1);
   EXPECT_EQ(by_distance.spec().candidate_policies(0), "policies/decoy");
 
   spec.set_prior_similarity_job(matrix.name());
-  const pb::Job by_matrix = RunToEnd(spec);
+  const pb::Job by_matrix = RunToEnd(*stub_, spec);
   ASSERT_EQ(by_matrix.state(), pb::JOB_STATE_SUCCEEDED) << by_matrix.error().message();
   // The matrix has no task (12, 15): the column of the nearest one, the
   // decoy's own (12, 14), an estimate; its best row is the candidate.
@@ -259,18 +236,13 @@ TEST_F(SimilarityTest, BadRequestsAreInvalidArgumentNamingTheField) {
   // A long unknown name is echoed bounded.
   spec = SimilaritySpec();
   spec.add_candidate_policies("policies/" + std::string(5000, 'a'));
-  const grpc::Status long_name = TrySubmit(spec);
+  const grpc::Status long_name = TrySubmit(*stub_, spec);
   EXPECT_EQ(long_name.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_LT(long_name.error_message().size(), 300u);
 
   // Mixed domains.
   {
-    pb::CreateDomainRequest request;
-    request.set_domain_id("tiny");
-    request.mutable_domain()->set_map_text("######\n#....#\n#....#\n######\n");
-    grpc::ClientContext context;
-    pb::Domain domain;
-    const grpc::Status created = stub_->CreateDomain(&context, request, &domain);
+    const grpc::Status created = CreateDomain(*stub_, "tiny", OpenMap(6, 4));
     ASSERT_TRUE(created.ok()) << created.error_message();
     pb::ImportPolicyRequest import;
     import.set_policy_id("tiny1");
@@ -328,7 +300,7 @@ class SimilarityLimitTest : public SimilarityTest {
 TEST_F(SimilarityLimitTest, TooManyPoliciesAreInvalidArgument) {
   ImportOfficeLibrary(*stub_);
   // All four of the domain, by default: more than 3.
-  const grpc::Status all = TrySubmit(SimilaritySpec());
+  const grpc::Status all = TrySubmit(*stub_, SimilaritySpec());
   EXPECT_EQ(all.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(all.error_message(), HasSubstr("spec.candidate_policies"));
   EXPECT_THAT(all.error_message(), HasSubstr("--max_similarity_policies"));
@@ -336,7 +308,7 @@ TEST_F(SimilarityLimitTest, TooManyPoliciesAreInvalidArgument) {
   for (int i = 1; i <= 4; ++i) spec.add_candidate_policies("policies/omega" + std::to_string(i));
   ExpectInvalid(spec, "spec.candidate_policies");
   spec.mutable_candidate_policies()->RemoveLast();
-  const pb::Job job = RunToEnd(spec);
+  const pb::Job job = RunToEnd(*stub_, spec);
   EXPECT_EQ(job.state(), pb::JOB_STATE_SUCCEEDED) << job.error().message();
 }
 

@@ -37,6 +37,15 @@ pb::JobSpec SlowOfficeSpec(int x, int y, uint64_t seed) {
   return spec;
 }
 
+pb::JobSpec SlowReuseSpec(int total_trials, uint64_t seed) {
+  pb::JobSpec spec = OfficeSpec(12, 15, seed);
+  spec.mutable_total_trials()->set_value(total_trials);
+  spec.mutable_horizon()->set_value(1000);
+  spec.mutable_gamma()->set_value(0);
+  for (int i = 1; i <= 4; ++i) spec.add_candidate_policies("policies/omega" + std::to_string(i));
+  return spec;
+}
+
 const QTable& ConvergedOfficePolicy(int i) {
   static std::mutex mu;
   static std::map<int, QTable> cache;
@@ -103,14 +112,77 @@ void ImportOfficeLibrary(pb::PolicyReuse::Stub& stub) {
   }
 }
 
-pb::Job Submit(pb::PolicyReuse::Stub& stub, const pb::JobSpec& spec) {
+std::string OpenMap(int w, int h) {
+  std::string text;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) text += (x == 0 || y == 0 || x == w - 1 || y == h - 1) ? '#' : '.';
+    text += '\n';
+  }
+  return text;
+}
+
+grpc::Status CreateDomain(pb::PolicyReuse::Stub& stub, const std::string& id,
+                          const std::string& map) {
+  pb::CreateDomainRequest request;
+  request.set_domain_id(id);
+  request.mutable_domain()->set_map_text(map);
+  grpc::ClientContext context;
+  pb::Domain out;
+  return stub.CreateDomain(&context, request, &out);
+}
+
+std::string ExportBinary(pb::PolicyReuse::Stub& stub, const std::string& policy) {
+  pb::ExportPolicyRequest request;
+  request.set_name(policy);
+  request.set_format(pb::EXPORT_FORMAT_BINARY);
+  grpc::ClientContext context;
+  auto reader = stub.ExportPolicy(&context, request);
+  std::string out;
+  for (pb::ExportPolicyResponse chunk; reader->Read(&chunk);) out += chunk.data();
+  const grpc::Status s = reader->Finish();
+  EXPECT_TRUE(s.ok()) << policy << ": " << s.error_message();
+  return out;
+}
+
+int PolicyCount(pb::PolicyReuse::Stub& stub) {
+  pb::ListPoliciesRequest request;
+  request.set_page_size(1000);
+  grpc::ClientContext context;
+  pb::ListPoliciesResponse response;
+  EXPECT_TRUE(stub.ListPolicies(&context, request, &response).ok());
+  return response.policies_size();
+}
+
+grpc::Status TrySubmit(pb::PolicyReuse::Stub& stub, const pb::JobSpec& spec, pb::Job* job,
+                       const std::string& request_id) {
   pb::SubmitTaskRequest request;
   *request.mutable_spec() = spec;
+  request.set_request_id(request_id);
   grpc::ClientContext context;
+  pb::Job ignored;
+  return stub.SubmitTask(&context, request, job != nullptr ? job : &ignored);
+}
+
+pb::Job Submit(pb::PolicyReuse::Stub& stub, const pb::JobSpec& spec) {
   pb::Job job;
-  grpc::Status s = stub.SubmitTask(&context, request, &job);
+  const grpc::Status s = TrySubmit(stub, spec, &job);
   EXPECT_TRUE(s.ok()) << s.error_message();
   return job;
+}
+
+pb::Job RunToEnd(pb::PolicyReuse::Stub& stub, const pb::JobSpec& spec) {
+  const pb::Job job = Submit(stub, spec);
+  return WaitForState(stub, job.name(), pb::JOB_STATE_SUCCEEDED);
+}
+
+pb::Job GetJob(pb::PolicyReuse::Stub& stub, const std::string& job) {
+  grpc::ClientContext context;
+  pb::GetJobRequest request;
+  request.set_name(job);
+  pb::Job out;
+  const grpc::Status s = stub.GetJob(&context, request, &out);
+  EXPECT_TRUE(s.ok()) << job << ": " << s.error_message();
+  return out;
 }
 
 WatchResult Watch(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t after,
@@ -150,6 +222,14 @@ WatchResult WatchBatches(pb::PolicyReuse::Stub& stub, const std::string& job, in
   return out;
 }
 
+grpc::Status Cancel(pb::PolicyReuse::Stub& stub, const std::string& job, pb::Job* out) {
+  grpc::ClientContext context;
+  pb::CancelJobRequest request;
+  request.set_name(job);
+  pb::Job ignored;
+  return stub.CancelJob(&context, request, out != nullptr ? out : &ignored);
+}
+
 pb::Job WaitForState(pb::PolicyReuse::Stub& stub, const std::string& job, pb::JobState state) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   pb::Job current;
@@ -163,6 +243,21 @@ pb::Job WaitForState(pb::PolicyReuse::Stub& stub, const std::string& job, pb::Jo
   ADD_FAILURE() << job << " never reached " << pb::JobState_Name(state) << "; it is "
                 << pb::JobState_Name(current.state());
   return current;
+}
+
+pb::Job WaitForTrials(pb::PolicyReuse::Stub& stub, const std::string& job, int64_t trials) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  for (;;) {
+    pb::Job current = GetJob(stub, job);
+    const pb::JobState state = current.state();
+    const bool ended = state == pb::JOB_STATE_SUCCEEDED || state == pb::JOB_STATE_FAILED ||
+                       state == pb::JOB_STATE_CANCELLED;
+    if (current.progress().trials_done() >= trials || ended ||
+        std::chrono::steady_clock::now() > deadline) {
+      return current;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
 }
 
 void ExpectGapless(const std::vector<pb::JobEvent>& events, int64_t after) {

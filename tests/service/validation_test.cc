@@ -9,16 +9,7 @@
 namespace policy_reuse::testing {
 namespace {
 
-class ValidationTest : public ServiceTest {
- protected:
-  grpc::Status SubmitStatus(const pb::JobSpec& spec) {
-    pb::SubmitTaskRequest request;
-    *request.mutable_spec() = spec;
-    grpc::ClientContext context;
-    pb::Job job;
-    return stub_->SubmitTask(&context, request, &job);
-  }
-};
+class ValidationTest : public ServiceTest {};
 
 struct SpecCase {
   const char* name;
@@ -102,7 +93,7 @@ TEST_F(ValidationTest, SubmitTaskRejectsBadSpecs) {
   for (const SpecCase& c : cases) {
     pb::JobSpec spec = OfficeSpec(12, 15);
     c.mutate(spec);
-    const grpc::Status s = SubmitStatus(spec);
+    const grpc::Status s = TrySubmit(*stub_, spec);
     EXPECT_EQ(s.error_code(), c.code) << c.name << ": " << s.error_message();
     EXPECT_NE(s.error_message().find(c.message_part), std::string::npos)
         << c.name << ": '" << s.error_message() << "' lacks '" << c.message_part << "'";
@@ -172,12 +163,7 @@ TEST_F(ValidationTest, ImportPolicyRejectsBadTables) {
 
 TEST_F(ValidationTest, DomainsValidateMapsAndProtectUse) {
   const auto create = [&](const std::string& id, const std::string& map) {
-    pb::CreateDomainRequest request;
-    request.set_domain_id(id);
-    request.mutable_domain()->set_map_text(map);
-    grpc::ClientContext context;
-    pb::Domain out;
-    return stub_->CreateDomain(&context, request, &out);
+    return CreateDomain(*stub_, id, map);
   };
   EXPECT_EQ(create("ragged", "####\n#..#\n#.#\n####\n").error_code(),
             grpc::StatusCode::INVALID_ARGUMENT);
