@@ -4,6 +4,8 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <string>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "nlohmann/json.hpp"
@@ -26,16 +28,34 @@ uint32_t GetU32(absl::string_view in, size_t at) {
   return v;
 }
 
-void PutF64(std::string& out, double d) {
-  const auto bits = std::bit_cast<uint64_t>(d);
-  for (int i = 0; i < 8; ++i) out.push_back(static_cast<char>((bits >> (8 * i)) & 0xff));
+// Appends `values` as little-endian doubles, the format's byte order.
+void PutF64s(std::string& out, const std::vector<double>& values) {
+  if constexpr (std::endian::native == std::endian::little) {
+    // Already laid out as stored.
+    const size_t at = out.size();
+    out.resize(at + values.size() * 8);
+    std::memcpy(out.data() + at, values.data(), values.size() * 8);
+  } else {
+    for (const double d : values) {
+      const auto bits = std::bit_cast<uint64_t>(d);
+      for (int i = 0; i < 8; ++i) out.push_back(static_cast<char>((bits >> (8 * i)) & 0xff));
+    }
+  }
 }
 
-double GetF64(absl::string_view in, size_t at) {
-  uint64_t bits = 0;
-  for (int i = 0; i < 8; ++i)
-    bits |= static_cast<uint64_t>(static_cast<uint8_t>(in[at + i])) << (8 * i);
-  return std::bit_cast<double>(bits);
+// Reads `n` little-endian doubles from `in` at byte `at` into `out`.
+void GetF64s(absl::string_view in, size_t at, size_t n, double* out) {
+  if constexpr (std::endian::native == std::endian::little) {
+    std::memcpy(out, in.data() + at, n * 8);
+  } else {
+    for (size_t k = 0; k < n; ++k) {
+      uint64_t bits = 0;
+      for (int i = 0; i < 8; ++i) {
+        bits |= static_cast<uint64_t>(static_cast<uint8_t>(in[at + k * 8 + i])) << (8 * i);
+      }
+      out[k] = std::bit_cast<double>(bits);
+    }
+  }
 }
 
 absl::Status CheckSize(int64_t num_states, int64_t num_actions) {
@@ -99,14 +119,7 @@ std::string EncodeQTableBinary(const QTable& q) {
   PutU32(out, kPolicyFormatVersion);
   PutU32(out, static_cast<uint32_t>(q.num_states()));
   PutU32(out, kNumActions);
-  if constexpr (std::endian::native == std::endian::little) {
-    // The format's byte order: the values are already laid out as stored.
-    const size_t header = out.size();
-    out.resize(header + q.values().size() * 8);
-    std::memcpy(out.data() + header, q.values().data(), q.values().size() * 8);
-  } else {
-    for (const double v : q.values()) PutF64(out, v);
-  }
+  PutF64s(out, q.values());
   PutU32(out, Crc32(out));
   return out;
 }
@@ -136,11 +149,7 @@ absl::StatusOr<QTable> DecodeQTableBinary(absl::string_view bytes) {
   }
   QTable q(static_cast<int>(num_states));
   double* out = q.mutable_values().data();
-  if constexpr (std::endian::native == std::endian::little) {
-    std::memcpy(out, bytes.data() + kHeaderBytes, values * 8);
-  } else {
-    for (size_t i = 0; i < values; ++i) out[i] = GetF64(bytes, kHeaderBytes + i * 8);
-  }
+  GetF64s(bytes, kHeaderBytes, values, out);
   // One pass with no early exit (vectorizes), then the first bad index.
   bool all_finite = true;
   for (size_t i = 0; i < values; ++i) all_finite &= std::isfinite(out[i]);
