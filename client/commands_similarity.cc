@@ -12,6 +12,7 @@
 #include "client/exit_codes.h"
 #include "client/files.h"
 #include "client/follow.h"
+#include "client/learning_flags.h"
 #include "client/names.h"
 #include "client/similarity_view.h"
 
@@ -27,12 +28,7 @@ struct SimilarityFlags {
   std::vector<std::string> policies;
   int trials = 0;
   int runs = 0;
-  int horizon = 0;
-  double psi = 0;
-  double upsilon = 0;
-  double alpha = 0;
-  double gamma = 0;
-  uint64_t seed = 0;
+  LearningFlags learning;
   std::string request_id;
   bool follow = false;
   int max_reconnects = 8;
@@ -41,12 +37,6 @@ struct SimilarityFlags {
 
   CLI::Option* trials_opt = nullptr;
   CLI::Option* runs_opt = nullptr;
-  CLI::Option* horizon_opt = nullptr;
-  CLI::Option* psi_opt = nullptr;
-  CLI::Option* upsilon_opt = nullptr;
-  CLI::Option* alpha_opt = nullptr;
-  CLI::Option* gamma_opt = nullptr;
-  CLI::Option* seed_opt = nullptr;
 };
 
 absl::StatusOr<pb::JobSpec> BuildSpec(const SimilarityFlags& flags) {
@@ -62,12 +52,7 @@ absl::StatusOr<pb::JobSpec> BuildSpec(const SimilarityFlags& flags) {
   pb::SimilarityOptions* options = spec.mutable_similarity();
   if (*flags.trials_opt) options->mutable_trials()->set_value(flags.trials);
   if (*flags.runs_opt) options->mutable_runs()->set_value(flags.runs);
-  if (*flags.horizon_opt) spec.mutable_horizon()->set_value(flags.horizon);
-  if (*flags.psi_opt) spec.mutable_psi()->set_value(flags.psi);
-  if (*flags.upsilon_opt) spec.mutable_upsilon()->set_value(flags.upsilon);
-  if (*flags.alpha_opt) spec.mutable_alpha()->set_value(flags.alpha);
-  if (*flags.gamma_opt) spec.mutable_gamma()->set_value(flags.gamma);
-  if (*flags.seed_opt) spec.mutable_seed()->set_value(flags.seed);
+  flags.learning.ApplyTo(spec);
   return spec;
 }
 
@@ -79,30 +64,23 @@ int Submit(Connection& connection, const SimilarityFlags& flags) {
 }
 
 int Show(Connection& connection, const SimilarityFlags& flags) {
-  absl::StatusOr<std::string> name = NormalizeName(kJobs, flags.job);
-  if (!name.ok()) return ReportLocalError(name.status());
-  pb::GetJobRequest request;
-  request.set_name(*name);
   pb::Job job;
-  auto context = connection.CallContext();
-  if (grpc::Status s = connection.stub().GetJob(context.get(), request, &job); !s.ok()) {
-    return ReportRpcError(s);
-  }
+  if (int code = FetchJob(connection, flags.job, &job); code != kExitOk) return code;
+  const std::string& name = job.name();
   if (!job.spec().has_similarity()) {
-    return ReportLocalError(absl::StrCat(*name, " is not a similarity job (prclient jobs get ",
-                                         IdOf(*name), " shows it)"));
+    return ReportLocalError(absl::StrCat(name, " is not a similarity job (prclient jobs get ",
+                                         IdOf(name), " shows it)"));
   }
   if (job.state() != pb::JOB_STATE_SUCCEEDED) {
-    std::cerr << "prclient: " << *name << " is " << StateName(job.state())
+    std::cerr << "prclient: " << name << " is " << StateName(job.state())
               << (job.has_error() ? absl::StrCat(": ", ErrorText(job.error())) : "")
-              << "; its matrix is shown once it has SUCCEEDED (prclient watch " << IdOf(*name)
-              << ")" << std::endl;
+              << "; its matrix is shown once it has SUCCEEDED (prclient watch " << IdOf(name) << ")"
+              << std::endl;
     return kExitJobUnsuccessful;
   }
   const pb::SimilarityMatrix& matrix = job.result().similarity_matrix();
   if (!flags.svg.empty()) {
-    if (absl::Status s = WriteFileOrStdout(flags.svg, RenderSimilaritySvg(matrix, *name));
-        !s.ok()) {
+    if (absl::Status s = WriteFileOrStdout(flags.svg, RenderSimilaritySvg(matrix, name)); !s.ok()) {
       return ReportLocalError(s);
     }
     if (flags.svg == "-") return kExitOk;  // Stdout is the SVG.
@@ -110,19 +88,6 @@ int Show(Connection& connection, const SimilarityFlags& flags) {
   PrintOne(connection.options(), matrix,
            [&](std::ostream& out) { out << FormatSimilarityTable(matrix); });
   return kExitOk;
-}
-
-void AddLearningFlags(CLI::App* command, SimilarityFlags& flags) {
-  flags.horizon_opt =
-      command->add_option("--horizon", flags.horizon, "H, steps per trial (default 100)");
-  flags.psi_opt = command->add_option("--psi", flags.psi, "pi-reuse psi in [0,1] (default 1)");
-  flags.upsilon_opt = command->add_option("--upsilon", flags.upsilon,
-                                          "pi-reuse decay of psi in [0,1] (default 0.95)");
-  flags.alpha_opt =
-      command->add_option("--alpha", flags.alpha, "Learning rate in (0,1] (default 0.05)");
-  flags.gamma_opt = command->add_option("--gamma", flags.gamma, "Discount in [0,1] (default 0.95)");
-  flags.seed_opt =
-      command->add_option("--seed", flags.seed, "Random seed (default: the server picks one)");
 }
 
 }  // namespace
@@ -147,7 +112,7 @@ void AddSimilarityCommands(CLI::App& app, Action& action) {
                                          "Trials of pi-reuse per run of an entry (default 100)");
   flags->runs_opt =
       submit->add_option("--runs", flags->runs, "Independent runs per entry (default 10)");
-  AddLearningFlags(submit, *flags);
+  flags->learning.Register(*submit);
   submit->add_option("--request-id", flags->request_id,
                      "Idempotency key: resubmitting with it returns the first job");
   submit->add_flag("-f,--follow", flags->follow,
