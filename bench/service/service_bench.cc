@@ -36,6 +36,7 @@
 #include "absl/flags/usage.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "absl/time/clock.h"
@@ -159,6 +160,9 @@ Config ConfigFromFlags() {
 // --- Small helpers ---
 
 double WallNow() { return absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch()); }
+double TimestampSeconds(const google::protobuf::Timestamp& t) {
+  return static_cast<double>(t.seconds()) + t.nanos() * 1e-9;
+}
 
 bool IsTerminal(pb::JobState s) {
   return s == pb::JOB_STATE_SUCCEEDED || s == pb::JOB_STATE_FAILED || s == pb::JOB_STATE_CANCELLED;
@@ -361,6 +365,7 @@ struct Progress {
   double ended = 0;      // The first poll that saw the job ended; 0 if none did.
   std::vector<std::pair<double, int>> samples;  // (time, trials_done), increasing.
   std::optional<pb::Job> last;                  // The last job polled.
+  std::vector<double> poll_ms;                  // How long each GetJob took.
 
   // When a poll first saw trial `trial` stored; 0 if none did.
   double StoredAt(int trial) const {
@@ -374,9 +379,11 @@ constexpr absl::Duration kPollInterval = absl::Milliseconds(10);
 
 void PollJob(Stub& stub, const std::string& name, absl::Time deadline, Progress& progress) {
   for (;;) {
+    const double asked = WallNow();
     auto job = GetJob(stub, name);
     const double now = WallNow();
     if (!job.ok()) return;
+    progress.poll_ms.push_back((now - asked) * 1e3);
     const int done = job->progress().trials_done();
     if (progress.samples.empty() || done > progress.samples.back().second) {
       progress.samples.emplace_back(now, done);
@@ -525,6 +532,15 @@ WatchRun RunWatched(const BenchServer& server, Stub& control, const Config& conf
   return run;
 }
 
+// The watched job's trials/s by the server's own account (Job.start_time to
+// end_time); 0 when it did not succeed or was a replay.
+double JobTrialRate(const WatchRun& run) {
+  const Progress& p = run.progress;
+  if (run.replay || !p.last.has_value() || p.last->state() != pb::JOB_STATE_SUCCEEDED) return 0;
+  const double ran = TimestampSeconds(p.last->end_time()) - TimestampSeconds(p.last->start_time());
+  return ran > 0 ? p.last->spec().total_trials().value() / ran : 0;
+}
+
 void AddWatchRow(Table& table, const WatchRun& run) {
   std::vector<std::string> row = {run.label, std::to_string(run.watchers)};
   double first_start = 1e300, last_end = 0, total = 0;
@@ -552,19 +568,28 @@ void AddWatchRow(Table& table, const WatchRun& run) {
   }
   const Progress& p = run.progress;
   if (!run.replay && p.ended > 0 && p.last->state() == pb::JOB_STATE_SUCCEEDED) {
-    const double seconds = p.ended - p.submitted;
-    row.push_back(Count(p.last->spec().total_trials().value() / seconds));
-    row.push_back(Fixed(seconds, 2));
+    // The job's own rate is the server's account of it, from its claim to
+    // its end (Job.start_time, end_time). A poller in this process sees the
+    // end later: its gRPC events can wait on a poller thread that is one of
+    // the nice-19 watcher threads (see "GetJob p50 / max").
+    const pb::Job& job = *p.last;
+    const double ran = TimestampSeconds(job.end_time()) - TimestampSeconds(job.start_time());
+    const double seen = p.ended - p.submitted;
+    row.push_back(Count(JobTrialRate(run)));
+    row.push_back(absl::StrCat(Fixed(ran, 2), " / ", Fixed(seen, 2)));
     row.push_back(
         run.job_thread.has_value()
             ? absl::StrCat(
                   Fixed(run.job_thread->on_cpu, 2), " / ", Fixed(run.job_thread->waiting, 2), " / ",
-                  Fixed(std::max(0.0, seconds - run.job_thread->on_cpu - run.job_thread->waiting),
-                        2))
+                  Fixed(std::max(0.0, ran - run.job_thread->on_cpu - run.job_thread->waiting), 2))
             : "-");
+    std::vector<double> polls = p.poll_ms;
+    row.push_back(polls.empty() ? "-"
+                                : absl::StrCat(Fixed(Percentile(polls, 0.5), 1), " / ",
+                                               Fixed(polls.back(), 0)));
     row.push_back(run.outcomes.empty() ? "-" : Fixed((last_end - p.ended) * 1e3, 0));
   } else {
-    row.insert(row.end(), {"-", "-", "-", "-"});
+    row.insert(row.end(), {"-", "-", "-", "-", "-"});
   }
   if (lags.empty()) {
     row.push_back("-");
@@ -579,7 +604,7 @@ void AddWatchRow(Table& table, const WatchRun& run) {
 
 void AddCoreRow(Table& table, const std::string& label, int trials, const CoreRun& run) {
   table.AddRow({label, "-", "-", "-", "-", Count(trials / run.seconds), Fixed(run.seconds, 2),
-                Fixed(run.seconds, 2) + " / - / -", "-", "-", "-", "ok"});
+                Fixed(run.seconds, 2) + " / - / -", "-", "-", "-", "-", "ok"});
 }
 
 // Starts `server` and imports the converged office library Pi1..Pi4 (their
@@ -608,7 +633,8 @@ int ScenarioWatch(const Config& config) {
   auto control = StartWithLibrary(server, config, &library);
   if (control == nullptr) return 1;
   Table table({"run", "watchers", "events each", "events/s per watcher", "events/s all watchers",
-               "job trials/s", "job s", "job thread on CPU / waiting for CPU / other s",
+               "job trials/s", "job s: ran / seen by poller",
+               "job thread on CPU / waiting for CPU / other s", "GetJob p50 / max ms",
                "last watcher done after job ms", "lag behind store p50 / p99 / max ms",
                "CPU s server / bench / other (nice)", "status"});
   pb::JobSpec scratch = OmegaSpec(11);
@@ -628,11 +654,18 @@ int ScenarioWatch(const Config& config) {
   };
   AddCoreRow(table, "from scratch, in-process core (no service)", config.trials,
              RunInProcess(scratch, nullptr));
-  add(RunWatched(server, *control, config, "from scratch, no watcher", &scratch, "", 0));
+  const WatchRun alone =
+      RunWatched(server, *control, config, "from scratch, no watcher", &scratch, "", 0);
+  add(alone);
   add(RunWatched(server, *control, config, "from scratch, live", &scratch, "", 1));
   const WatchRun many =
       RunWatched(server, *control, config, "from scratch, live", &scratch, "", config.watchers);
   add(many);
+  std::string ratios;
+  if (JobTrialRate(alone) > 0 && JobTrialRate(many) > 0) {
+    ratios = absl::StrFormat("\njob trials/s with %d watchers / alone (from scratch): %.2f\n",
+                             config.watchers, JobTrialRate(many) / JobTrialRate(alone));
+  }
   if (absl::GetFlag(FLAGS_watch_replay) && many.progress.last.has_value() &&
       many.progress.last->state() == pb::JOB_STATE_SUCCEEDED) {
     const std::string finished = many.progress.last->name();
@@ -649,18 +682,22 @@ int ScenarioWatch(const Config& config) {
     add(RunWatched(server, *control, config, "reuse of 4 policies, live", &reuse, "",
                    config.watchers));
   }
-  std::printf("%s", table.ToString().c_str());
+  std::printf("%s%s", table.ToString().c_str(), ratios.c_str());
   std::printf(
       "\nevents each: every event of the job (trials, state changes, scores). events/s per "
-      "watcher: events / (stream end - call start), mean and slowest. job trials/s: K / job s, "
-      "where job s runs from just before SubmitTask to the first GetJob poll (every %s) that "
-      "saw the job ended; it includes the 1000-trial greedy test, as the in-process rows do. "
-      "last watcher done: when the last stream ended, after that poll. lag behind store: "
+      "watcher: events / (stream end - call start), mean and slowest. job trials/s: K / ran, "
+      "where ran is the server's own account of the job, Job.end_time - Job.start_time (from "
+      "its claim to its end; it includes the 1000-trial greedy test, as the in-process rows "
+      "do). seen by poller: from just before SubmitTask to the first GetJob poll (every %s) "
+      "that saw the job ended. GetJob: how long each of those polls took; in this process "
+      "their replies can wait for a gRPC poller thread that is one of the watchers' (niced) "
+      "threads. last watcher done: when the last stream ended, after that poll. lag behind "
+      "store: "
       "when a watcher received trial k minus when a poll first saw trials_done >= k (every "
       "%d-th trial; resolution about one poll interval). job thread: the server worker that "
       "ran the job, from /proc/<pid>/task/<tid>/schedstat: on a CPU, runnable but waiting for "
-      "a CPU, and the rest of job s (blocked on locks or I/O, queue pick-up, the poll's "
-      "delay). CPU: seconds used during the run by prserver, by this program (watchers, "
+      "a CPU, and the rest of ran (blocked on locks or I/O). CPU: seconds used during the run by "
+      "prserver, by this program (watchers, "
       "poller) and by the rest of the machine (in parentheses: niced processes, i.e. other "
       "developers' builds). Server peak RSS: %.0f MB.\n",
       absl::FormatDuration(kPollInterval).c_str(), std::max(1, config.trials / 1000),
