@@ -4,11 +4,15 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
+#include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
 #include "policyreuse/v1/policy_reuse.pb.h"
@@ -25,6 +29,9 @@ struct EventSinkOptions {
   // often: a row of the store per batch (event_batch.h).
   int64_t batch_events = 4096;
   absl::Duration flush_interval = absl::Milliseconds(50);
+  // Batches that FlushBehind may leave to the sink's writer thread before it
+  // waits for the store; 0 makes FlushBehind write at once, as Flush does.
+  int max_batches_behind = 2;
 };
 
 // Numbers a run's events, stores them in batches under the run's lease and
@@ -35,12 +42,20 @@ struct EventSinkOptions {
 // see every event once. The job's terminal events come last whatever the
 // run had caught up with (EmitFinal).
 //
+// A job's periodic batches are written behind it (FlushBehind): a thread of
+// the sink's own commits them in order while the job runs on, so that a
+// job with a free core never waits on the store. Every other write (Flush,
+// Finish) first waits for those, so the store always receives a run's
+// events in order and without gaps, and a batch is published only once it
+// is committed.
+//
 // Errors are the store's: ABORTED when the lease went stale (another run
 // owns the job; nothing more may be written), others when the write failed
-// (nothing of it was stored or published; the caller may retry).
+// (nothing of it was stored or published; the caller may retry: the batches
+// not written are kept, and the next Flush or Finish writes them first).
 //
-// Not thread-safe: one job thread owns it. `store`, `streams` and `job`
-// are not owned and must outlive it.
+// Not thread-safe: one job thread owns it (the writer thread is internal).
+// `store`, `streams` and `job` are not owned and must outlive it.
 class EventSink {
  public:
   EventSink(Store& store, StreamRegistry& streams, std::shared_ptr<JobStream> stream, pb::Job& job,
@@ -54,6 +69,10 @@ class EventSink {
         next_(next),
         options_(options),
         pending_(stored + 1, options.batch_events) {}
+  // Waits for the batches left to the writer thread.
+  ~EventSink();
+  EventSink(const EventSink&) = delete;
+  EventSink& operator=(const EventSink&) = delete;
 
   // Numbers an event of the deterministic run and stamps it now. One whose
   // number is already stored (a resumed job regenerating what it had
@@ -94,8 +113,16 @@ class EventSink {
 
   // Stores the job row and the pending events (with `checkpoint`, covering
   // them all, when given) in one transaction, then publishes the events.
-  // While catching up there is nothing new to store.
+  // While catching up there is nothing new to store. Sets *cancel_requested
+  // when the store (this write or one behind) saw a cancel requested.
   absl::Status Flush(bool* cancel_requested, const std::string* checkpoint = nullptr);
+
+  // Flush without the checkpoint, left to the writer thread: returns at
+  // once unless max_batches_behind batches are still to be written. Errors
+  // and cancels are those of the writes behind it so far (a failed one is
+  // reported once; it and those after it wait for the next Flush or
+  // Finish).
+  absl::Status FlushBehind(bool* cancel_requested);
 
   // Stores the job's end: the pending and final events with the job row in
   // its terminal state and, when given, the learned policy. Nothing is
@@ -103,6 +130,16 @@ class EventSink {
   absl::Status Finish(const pb::Policy* policy, const std::string* q_binary);
 
  private:
+  // A batch and the job row to store with it.
+  struct Write {
+    pb::Job job;
+    std::shared_ptr<const EventBatch> events;
+  };
+  // Hands the pending events over as a Write; they count as stored.
+  Write TakePending();
+  // Waits for the writer thread, then writes what it left, in order.
+  absl::Status WriteBehindNow(bool* cancel_requested);
+  void WriterLoop();
   void Publish();
   // `t`, or the latest time stamped when that is later: event times never
   // go backwards within a run, whichever clock they come from.
@@ -113,10 +150,21 @@ class EventSink {
   const std::shared_ptr<JobStream> stream_;
   pb::Job& job_;
   const JobLease lease_;
-  int64_t stored_;  // Last sequence in the store.
+  int64_t stored_;  // Last sequence in the store, or handed to the writer.
   int64_t next_;    // Of the next deterministic event.
   const EventSinkOptions options_;
   EventBatch pending_;  // Events stored_ + 1 ...
+
+  // Batches handed to the writer thread; the job's thread reads and writes
+  // stored_ and pending_ only, and the writer thread behind_ and what follows.
+  absl::Mutex mu_;
+  std::deque<Write> behind_ ABSL_GUARDED_BY(mu_);  // Not yet written, in order.
+  bool writing_ ABSL_GUARDED_BY(mu_) = false;      // The front one is being written.
+  absl::Status failed_ ABSL_GUARDED_BY(mu_);       // Stops the writer until WriteBehindNow.
+  bool failure_reported_ ABSL_GUARDED_BY(mu_) = false;
+  bool cancel_seen_ ABSL_GUARDED_BY(mu_) = false;  // By any write; it stays.
+  bool stopping_ ABSL_GUARDED_BY(mu_) = false;
+  std::thread writer_;  // Started by the first FlushBehind.
   std::vector<pb::JobEvent> final_;
   absl::Time next_flush_ = absl::Now() + options_.flush_interval;
   int64_t floor_micros_ = absl::ToUnixMicros(absl::Now());  // No event is stamped earlier.

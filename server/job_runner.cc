@@ -141,7 +141,8 @@ class JobObserver final : public PolicyReuseObserver {
           absl::StrCat(job_.name(), ": its lease could not be renewed; nothing more is written")));
       return false;
     }
-    if (sink_.FlushDue(now_) && !Check(sink_.Flush(&cancel_requested_))) return false;
+    // Left to the sink's writer thread: the job runs on while it commits.
+    if (sink_.FlushDue(now_) && !Check(sink_.FlushBehind(&cancel_requested_))) return false;
     if (!error_.ok()) return false;
     if (cancelled()) return false;
     if (control_.stop != nullptr && control_.stop->load()) {

@@ -192,5 +192,78 @@ TEST_F(EventSinkTest, AStaleRunStoresAndPublishesNothing) {
   EXPECT_EQ(stream_->last_sequence(), claimed_.last_sequence);
 }
 
+// A job's periodic batches are committed behind it, by the sink's writer
+// thread: in order, each number once, published only once stored, and all
+// of them before the job's end.
+TEST_F(EventSinkTest, BatchesWrittenBehindTheJobAreStoredInOrderBeforeItsEnd) {
+  pb::Job job = claimed_.job;
+  auto sink = Sink(job, claimed_.lease, 3, claimed_.last_sequence);
+  bool cancel = true;
+  for (int t = 1; t <= 40; ++t) {
+    sink->EmitTrial(TrialWithGain(t, 0.01 * t));
+    if (sink->FlushDue(absl::Now())) ASSERT_TRUE(sink->FlushBehind(&cancel).ok()) << t;
+  }
+  EXPECT_FALSE(cancel);
+  sink->EmitTrial(TrialWithGain(41, 0.41));  // Pending at the end.
+  sink->EmitFinal(StateEvent(pb::JOB_STATE_SUCCEEDED, ""));
+  job.set_state(pb::JOB_STATE_SUCCEEDED);
+  ASSERT_TRUE(sink->Finish(nullptr, nullptr).ok());
+  const std::vector<pb::JobEvent> events = Stored();
+  ASSERT_EQ(events.size(), 44u);
+  for (size_t i = 0; i < events.size(); ++i) EXPECT_EQ(events[i].sequence(), int64_t(i) + 1);
+  for (int t = 1; t <= 41; ++t) EXPECT_DOUBLE_EQ(events[t + 1].trial().gain(), 0.01 * t) << t;
+  EXPECT_EQ(events[43].state_change().state(), pb::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(store_->GetJob(id_)->last_sequence(), 44);
+  EXPECT_EQ(PublishedUpTo(44), 44);
+}
+
+// A cancel requested while the job runs reaches it through the writes
+// behind it, at a later FlushBehind, and is not lost to a write after it.
+TEST_F(EventSinkTest, ACancelSeenByAWriteBehindReachesTheJob) {
+  pb::Job job = claimed_.job;
+  auto sink = Sink(job, claimed_.lease, 3, claimed_.last_sequence);
+  ASSERT_TRUE(store_->RequestCancel(id_).ok());
+  bool cancel = false;
+  const absl::Time deadline = absl::Now() + absl::Seconds(10);
+  for (int t = 1; !cancel && absl::Now() < deadline; ++t) {
+    sink->EmitTrial(TrialWithGain(t, 1.0));
+    if (sink->FlushDue(absl::Now())) ASSERT_TRUE(sink->FlushBehind(&cancel).ok());
+    if (!cancel) absl::SleepFor(absl::Milliseconds(1));
+  }
+  EXPECT_TRUE(cancel);
+  ASSERT_TRUE(sink->Flush(&cancel).ok());
+  EXPECT_TRUE(cancel);
+  sink->EmitTrial(TrialWithGain(1000, 1.0));
+  ASSERT_TRUE(sink->FlushBehind(&cancel).ok());
+  EXPECT_TRUE(cancel);  // Still: a later write does not take it back.
+}
+
+// A write behind that fails stops the writer; the failure reaches the job
+// at its next FlushBehind, nothing after it is stored or published, and the
+// job's end fails the same way (here: another run took the job over).
+TEST_F(EventSinkTest, AWriteBehindThatFailsStopsTheWritesAfterIt) {
+  pb::Job job = claimed_.job;
+  auto stale = Sink(job, claimed_.lease, 3, claimed_.last_sequence);
+  ASSERT_TRUE(store_->InterruptRunningJobs().ok());
+  auto second = store_->ClaimJob(id_, "runner-b");
+  ASSERT_TRUE(second.ok()) << second.status();
+  const size_t before = Stored().size();
+  bool cancel = false;
+  absl::Status s;
+  const absl::Time deadline = absl::Now() + absl::Seconds(10);
+  for (int t = 1; s.ok() && absl::Now() < deadline; ++t) {
+    stale->EmitTrial(TrialWithGain(t, 0.5));
+    if (stale->FlushDue(absl::Now())) s = stale->FlushBehind(&cancel);
+  }
+  EXPECT_TRUE(absl::IsAborted(s)) << s;
+  EXPECT_TRUE(absl::IsAborted(stale->FlushBehind(&cancel)));  // It stays.
+  stale->EmitFinal(StateEvent(pb::JOB_STATE_SUCCEEDED, ""));
+  job.set_state(pb::JOB_STATE_SUCCEEDED);
+  EXPECT_TRUE(absl::IsAborted(stale->Finish(nullptr, nullptr)));
+  EXPECT_EQ(Stored().size(), before);
+  absl::SleepFor(absl::Milliseconds(50));  // Give a wrong delivery time to show.
+  EXPECT_EQ(stream_->last_sequence(), claimed_.last_sequence);
+}
+
 }  // namespace
 }  // namespace policy_reuse::server
