@@ -15,6 +15,14 @@ target_include_directories(pr_pg_test_cluster PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pr_pg_test_cluster PUBLIC PkgConfig::PQXX PkgConfig::LIBPQ GTest::gtest)
 target_compile_definitions(pr_pg_test_cluster PRIVATE PR_PG_STATE_DIR="${PR_PG_STATE_DIR}")
 
+# A cluster of one test's own (private_cluster.h), for the tests that
+# restart or crash the database.
+add_library(pr_pg_private_cluster STATIC private_cluster.cc)
+target_include_directories(pr_pg_private_cluster PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(pr_pg_private_cluster PUBLIC absl::status PRIVATE absl::strings)
+target_compile_definitions(pr_pg_private_cluster PRIVATE
+  PR_PG_CLUSTER_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/pg_cluster.sh")
+
 add_executable(pr_store_contract_tests store_contract_test.cc)
 target_link_libraries(pr_store_contract_tests PRIVATE pr_server pr_store_test_util pr_pg_test_cluster
   PkgConfig::SQLITE3 GTest::gtest_main GTest::gmock)
@@ -27,9 +35,7 @@ add_executable(pr_postgres_service_tests
   ${PROJECT_SOURCE_DIR}/tests/service/test_util.cc
 )
 target_link_libraries(pr_postgres_service_tests PRIVATE pr_core pr_proto pr_test_support
-  pr_pg_test_cluster GTest::gtest_main GTest::gmock)
-target_compile_definitions(pr_postgres_service_tests PRIVATE
-  PR_PG_CLUSTER_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/pg_cluster.sh")
+  pr_pg_test_cluster pr_pg_private_cluster GTest::gtest_main GTest::gmock)
 add_dependencies(pr_postgres_service_tests prserver)
 gtest_discover_tests(pr_postgres_service_tests DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 180 FIXTURES_REQUIRED postgres LABELS service)
@@ -39,9 +45,7 @@ add_executable(pr_replicas_tests
   ${PROJECT_SOURCE_DIR}/tests/service/test_util.cc
 )
 target_link_libraries(pr_replicas_tests PRIVATE pr_core pr_proto pr_test_support
-  pr_pg_test_cluster GTest::gtest_main GTest::gmock)
-target_compile_definitions(pr_replicas_tests PRIVATE
-  PR_PG_CLUSTER_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/pg_cluster.sh")
+  pr_pg_test_cluster pr_pg_private_cluster GTest::gtest_main GTest::gmock)
 add_dependencies(pr_replicas_tests prserver)
 gtest_discover_tests(pr_replicas_tests DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED postgres LABELS service)

@@ -5,16 +5,16 @@
 // learns for the same spec, bit for bit; a server that cannot use its
 // database says why and exits.
 #include <chrono>
-#include <cstdlib>
-#include <fstream>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "absl/status/status.h"
 #include "absl/time/time.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/postgres/pg_test_cluster.h"
+#include "tests/postgres/private_cluster.h"
 #include "tests/service/server_process.h"
 #include "tests/service/test_util.h"
 #include "tests/support/prserver_process.h"
@@ -214,25 +214,17 @@ class PostgresRestartTest : public PostgresServerTest {
  protected:
   void SetUp() override {
     PR_REQUIRE_POSTGRES(shared);
-    state_ = dir_.path() + "/cluster";
-    ASSERT_EQ(Cluster("start"), 0);
-    std::ifstream in(state_ + "/uri");
-    std::string uri;
-    ASSERT_TRUE(std::getline(in, uri));
-    setenv("PGPASSFILE", (state_ + "/pgpass").c_str(), 1);
-    Serve(uri);
+    cluster_ = std::make_unique<PrivateCluster>(dir_.path() + "/cluster");
+    const absl::Status started = cluster_->Start();
+    ASSERT_TRUE(started.ok()) << started;
+    Serve(cluster_->uri());
   }
   void TearDown() override {
     PostgresServerTest::TearDown();
-    if (!state_.empty()) Cluster("stop");
-  }
-  int Cluster(const std::string& command) {
-    const std::string line =
-        "bash " PR_PG_CLUSTER_SCRIPT " " + command + " " + state_ + " >/dev/null";
-    return std::system(line.c_str());
+    cluster_.reset();  // After the server and its database.
   }
 
-  std::string state_;
+  std::unique_ptr<PrivateCluster> cluster_;
 };
 
 TEST_F(PostgresRestartTest, ARunningJobGoesOnAcrossARestartOfTheDatabase) {
@@ -242,7 +234,7 @@ TEST_F(PostgresRestartTest, ARunningJobGoesOnAcrossARestartOfTheDatabase) {
   const pb::Job job = Submit(*stub_, spec);
   const WatchResult before = Watch(*stub_, job.name(), 0, 300);
   ASSERT_EQ(before.events.size(), 300u);
-  ASSERT_EQ(Cluster("restart"), 0);
+  ASSERT_EQ(cluster_->Run("restart"), 0);
   // Read back through a store whose sessions all ended: still running, so
   // the restart came in the middle of the run.
   const pb::Job during = GetJob(*stub_, job.name());

@@ -10,7 +10,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <iostream>
@@ -22,6 +21,7 @@
 #include <tuple>
 #include <vector>
 
+#include "absl/status/status.h"
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
@@ -31,6 +31,7 @@
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/postgres/pg_test_cluster.h"
+#include "tests/postgres/private_cluster.h"
 #include "tests/service/test_util.h"
 #include "tests/support/prserver_process.h"
 #include "tests/support/temp_dir.h"
@@ -317,13 +318,10 @@ class ReplicasRestartTest : public ReplicasTest {
  protected:
   void SetUp() override {
     PR_REQUIRE_POSTGRES(shared);
-    state_ = dir_.path() + "/cluster";
-    ASSERT_EQ(Cluster("start"), 0);
-    std::ifstream in(state_ + "/uri");
-    std::string uri;
-    ASSERT_TRUE(std::getline(in, uri));
-    setenv("PGPASSFILE", (state_ + "/pgpass").c_str(), 1);
-    pg_ = PgDatabase::Create(uri);
+    cluster_ = std::make_unique<PrivateCluster>(dir_.path() + "/cluster");
+    const absl::Status started = cluster_->Start();
+    ASSERT_TRUE(started.ok()) << started;
+    pg_ = PgDatabase::Create(cluster_->uri());
     for (int i = 0; i < kReplicas; ++i) {
       PrserverOptions options;
       options.db_path = dir_.path() + "/replica" + std::to_string(i);
@@ -347,12 +345,7 @@ class ReplicasRestartTest : public ReplicasTest {
       }
     }
     ReplicasTest::TearDown();
-    if (!state_.empty()) Cluster("stop");
-  }
-  int Cluster(const std::string& command) {
-    const std::string line =
-        "bash " PR_PG_CLUSTER_SCRIPT " " + command + " " + state_ + " >/dev/null";
-    return std::system(line.c_str());
+    cluster_.reset();  // After the replicas and their database.
   }
   // trials_done of `job`, or -1 when it cannot be read.
   int TrialsDone(const std::string& job) {
@@ -365,7 +358,7 @@ class ReplicasRestartTest : public ReplicasTest {
     return IsEnded(now) ? -2 : now.progress().trials_done();
   }
 
-  std::string state_;
+  std::unique_ptr<PrivateCluster> cluster_;
 };
 
 TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNoResult) {
@@ -445,7 +438,7 @@ TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNo
   std::vector<int> at_restart;
   at_restart.reserve(jobs.size());
   for (const std::string& job : jobs) at_restart.push_back(TrialsDone(job));
-  ASSERT_EQ(Cluster("restart"), 0);
+  ASSERT_EQ(cluster_->Run("restart"), 0);
   // Each job goes on past where it was.
   for (int i = 0; i < kJobs; ++i) {
     const absl::Time deadline = absl::Now() + absl::Seconds(20);
@@ -460,7 +453,7 @@ TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNo
   // 2. A crash (immediate stop: no shutdown checkpoint, crash recovery at
   // the start), down for longer than a lease and than the retry window.
   mark("all went on after the restart");
-  ASSERT_EQ(Cluster("down"), 0);
+  ASSERT_EQ(cluster_->Run("down"), 0);
   const absl::Time down = absl::Now();
   mark("down");
   std::vector<grpc::Status> refusals(kReplicas);
@@ -485,7 +478,7 @@ TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNo
   }
   mark("submits refused");
   absl::SleepFor(absl::Seconds(2.5) - (absl::Now() - down));
-  ASSERT_EQ(Cluster("up"), 0);
+  ASSERT_EQ(cluster_->Run("up"), 0);
   mark("up");
   // Submits work again.
   pb::JobSpec after_spec = OfficeSpec(3, 3, 93);
