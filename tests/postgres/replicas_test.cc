@@ -65,10 +65,17 @@ class ReplicasTest : public ::testing::Test {
   void SetUp() override {
     PR_REQUIRE_POSTGRES(cluster);
     pg_ = PgDatabase::Create(cluster);
+    StartReplicas();
+  }
+  // Starts kReplicas prservers (one worker each, short leases, logging to
+  // files) on pg_, with `extra_flags` after the common ones. A fatal
+  // failure when one does not start.
+  void StartReplicas(const std::vector<std::string>& extra_flags = {}) {
     for (int i = 0; i < kReplicas; ++i) {
       PrserverOptions options;
       options.db_path = dir_.path() + "/replica" + std::to_string(i);
       options.flags = {"--db=" + pg_->uri(), "--workers=1", kLeaseFlag, "--checkpoint_trials=500"};
+      options.flags.insert(options.flags.end(), extra_flags.begin(), extra_flags.end());
       options.log_to_file = true;
       replicas_.push_back(std::make_unique<PrserverProcess>(options));
       const absl::Status started = replicas_.back()->Start();
@@ -322,20 +329,10 @@ class ReplicasRestartTest : public ReplicasTest {
     const absl::Status started = cluster_->Start();
     ASSERT_TRUE(started.ok()) << started;
     pg_ = PgDatabase::Create(cluster_->uri());
-    for (int i = 0; i < kReplicas; ++i) {
-      PrserverOptions options;
-      options.db_path = dir_.path() + "/replica" + std::to_string(i);
-      options.flags = {"--db=" + pg_->uri(), "--workers=1", kLeaseFlag, "--checkpoint_trials=500",
-                       "--pg_retry_seconds=1", "--log_level=info",
-                       // The cluster runs with synchronous_commit off, whose
-                       // crash loses the last commits: on for prserver.
-                       "--durability=full"};
-      options.log_to_file = true;
-      replicas_.push_back(std::make_unique<PrserverProcess>(options));
-      const absl::Status started = replicas_.back()->Start();
-      ASSERT_TRUE(started.ok()) << started;
-      stubs_.push_back(replicas_.back()->NewStub());
-    }
+    StartReplicas({"--pg_retry_seconds=1", "--log_level=info",
+                   // The cluster runs with synchronous_commit off, whose
+                   // crash loses the last commits: on for prserver.
+                   "--durability=full"});
   }
   void TearDown() override {
     if (HasFailure()) {
