@@ -10,7 +10,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <iostream>
@@ -22,6 +21,7 @@
 #include <tuple>
 #include <vector>
 
+#include "absl/status/status.h"
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
@@ -31,6 +31,7 @@
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/postgres/pg_test_cluster.h"
+#include "tests/postgres/private_cluster.h"
 #include "tests/service/test_util.h"
 #include "tests/support/prserver_process.h"
 #include "tests/support/temp_dir.h"
@@ -64,10 +65,17 @@ class ReplicasTest : public ::testing::Test {
   void SetUp() override {
     PR_REQUIRE_POSTGRES(cluster);
     pg_ = PgDatabase::Create(cluster);
+    StartReplicas();
+  }
+  // Starts kReplicas prservers (one worker each, short leases, logging to
+  // files) on pg_, with `extra_flags` after the common ones. A fatal
+  // failure when one does not start.
+  void StartReplicas(const std::vector<std::string>& extra_flags = {}) {
     for (int i = 0; i < kReplicas; ++i) {
       PrserverOptions options;
       options.db_path = dir_.path() + "/replica" + std::to_string(i);
       options.flags = {"--db=" + pg_->uri(), "--workers=1", kLeaseFlag, "--checkpoint_trials=500"};
+      options.flags.insert(options.flags.end(), extra_flags.begin(), extra_flags.end());
       options.log_to_file = true;
       replicas_.push_back(std::make_unique<PrserverProcess>(options));
       const absl::Status started = replicas_.back()->Start();
@@ -317,27 +325,14 @@ class ReplicasRestartTest : public ReplicasTest {
  protected:
   void SetUp() override {
     PR_REQUIRE_POSTGRES(shared);
-    state_ = dir_.path() + "/cluster";
-    ASSERT_EQ(Cluster("start"), 0);
-    std::ifstream in(state_ + "/uri");
-    std::string uri;
-    ASSERT_TRUE(std::getline(in, uri));
-    setenv("PGPASSFILE", (state_ + "/pgpass").c_str(), 1);
-    pg_ = PgDatabase::Create(uri);
-    for (int i = 0; i < kReplicas; ++i) {
-      PrserverOptions options;
-      options.db_path = dir_.path() + "/replica" + std::to_string(i);
-      options.flags = {"--db=" + pg_->uri(), "--workers=1", kLeaseFlag, "--checkpoint_trials=500",
-                       "--pg_retry_seconds=1", "--log_level=info",
-                       // The cluster runs with synchronous_commit off, whose
-                       // crash loses the last commits: on for prserver.
-                       "--durability=full"};
-      options.log_to_file = true;
-      replicas_.push_back(std::make_unique<PrserverProcess>(options));
-      const absl::Status started = replicas_.back()->Start();
-      ASSERT_TRUE(started.ok()) << started;
-      stubs_.push_back(replicas_.back()->NewStub());
-    }
+    cluster_ = std::make_unique<PrivateCluster>(dir_.path() + "/cluster");
+    const absl::Status started = cluster_->Start();
+    ASSERT_TRUE(started.ok()) << started;
+    pg_ = PgDatabase::Create(cluster_->uri());
+    StartReplicas({"--pg_retry_seconds=1", "--log_level=info",
+                   // The cluster runs with synchronous_commit off, whose
+                   // crash loses the last commits: on for prserver.
+                   "--durability=full"});
   }
   void TearDown() override {
     if (HasFailure()) {
@@ -347,12 +342,7 @@ class ReplicasRestartTest : public ReplicasTest {
       }
     }
     ReplicasTest::TearDown();
-    if (!state_.empty()) Cluster("stop");
-  }
-  int Cluster(const std::string& command) {
-    const std::string line =
-        "bash " PR_PG_CLUSTER_SCRIPT " " + command + " " + state_ + " >/dev/null";
-    return std::system(line.c_str());
+    cluster_.reset();  // After the replicas and their database.
   }
   // trials_done of `job`, or -1 when it cannot be read.
   int TrialsDone(const std::string& job) {
@@ -365,7 +355,7 @@ class ReplicasRestartTest : public ReplicasTest {
     return IsEnded(now) ? -2 : now.progress().trials_done();
   }
 
-  std::string state_;
+  std::unique_ptr<PrivateCluster> cluster_;
 };
 
 TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNoResult) {
@@ -445,7 +435,7 @@ TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNo
   std::vector<int> at_restart;
   at_restart.reserve(jobs.size());
   for (const std::string& job : jobs) at_restart.push_back(TrialsDone(job));
-  ASSERT_EQ(Cluster("restart"), 0);
+  ASSERT_EQ(cluster_->Run("restart"), 0);
   // Each job goes on past where it was.
   for (int i = 0; i < kJobs; ++i) {
     const absl::Time deadline = absl::Now() + absl::Seconds(20);
@@ -460,7 +450,7 @@ TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNo
   // 2. A crash (immediate stop: no shutdown checkpoint, crash recovery at
   // the start), down for longer than a lease and than the retry window.
   mark("all went on after the restart");
-  ASSERT_EQ(Cluster("down"), 0);
+  ASSERT_EQ(cluster_->Run("down"), 0);
   const absl::Time down = absl::Now();
   mark("down");
   std::vector<grpc::Status> refusals(kReplicas);
@@ -485,7 +475,7 @@ TEST_F(ReplicasRestartTest, ARestartAndACrashOfTheDatabaseLoseNothingAndChangeNo
   }
   mark("submits refused");
   absl::SleepFor(absl::Seconds(2.5) - (absl::Now() - down));
-  ASSERT_EQ(Cluster("up"), 0);
+  ASSERT_EQ(cluster_->Run("up"), 0);
   mark("up");
   // Submits work again.
   pb::JobSpec after_spec = OfficeSpec(3, 3, 93);
