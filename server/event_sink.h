@@ -44,7 +44,8 @@ struct EventSinkOptions {
 //
 // A job's periodic batches are written behind it (FlushBehind): a thread of
 // the sink's own commits them in order while the job runs on, so that a
-// job with a free core never waits on the store. Every other write (Flush,
+// job with a free core never waits on the store. (The thread is started by
+// the job's, so it runs at the job's nice value.) Every other write (Flush,
 // Finish) first waits for those, so the store always receives a run's
 // events in order and without gaps, and a batch is published only once it
 // is committed.

@@ -126,6 +126,9 @@ ABSL_FLAG(double, pg_retry_seconds,
           absl::ToDoubleSeconds(policy_reuse::server::PostgresOptions{}.retry_window),
           "PostgreSQL: how long a transaction is tried again while the database cannot be "
           "reached (a restart) before the call fails UNAVAILABLE.");
+ABSL_FLAG(int, events_behind, policy_reuse::server::EventSinkOptions{}.max_batches_behind,
+          "Batches of a job's events that a thread of its own may still be storing while the "
+          "job runs on; 0: the job's thread stores them itself.");
 ABSL_FLAG(int, checkpoint_trials, policy_reuse::server::RunnerOptions{}.checkpoint_trials,
           "A running job stores a checkpoint at most this many trials after the last one.");
 ABSL_FLAG(int64_t, policy_cache_bytes, policy_reuse::server::kDefaultPolicyCacheBytes,
@@ -258,6 +261,9 @@ int main(int argc, char** argv) {
   if (scheduling.worker_nice < 0 || scheduling.worker_nice > 19)
     return Fail("--worker_nice must be between 0 and 19");
   scheduling.runner.checkpoint_trials = absl::GetFlag(FLAGS_checkpoint_trials);
+  scheduling.runner.events.max_batches_behind = absl::GetFlag(FLAGS_events_behind);
+  if (scheduling.runner.events.max_batches_behind < 0)
+    return Fail("--events_behind must be at least 0");
   scheduling.runner.checkpoint_interval = absl::GetFlag(FLAGS_checkpoint_interval);
   scheduling.runner.policy_cache_bytes = absl::GetFlag(FLAGS_policy_cache_bytes);
   if (scheduling.runner.checkpoint_trials < 1)

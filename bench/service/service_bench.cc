@@ -15,12 +15,15 @@
 // --timeout_seconds, so the program always stops by itself. --quick scales
 // everything down to a smoke run of a few seconds.
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <future>
 #include <latch>
@@ -75,6 +78,11 @@ ABSL_FLAG(std::string, server_flags, "",
 ABSL_FLAG(int, client_nice, 0,
           "watch: nice value of the watcher threads (e.g. 19: as if the clients ran on other "
           "machines, not on the server's cores).");
+ABSL_FLAG(int, client_cpu_shares, 0,
+          "watch: if > 0, the watcher threads run in a CPU cgroup of their own with these "
+          "cpu.shares (cgroup v1, root only; the rest of the machine has 1024): on a 2-core "
+          "machine, 50 or 200 client threads even at nice 19 outweigh a job thread at nice 5, "
+          "which clients on other machines would not.");
 ABSL_FLAG(int, lone_rounds, 5,
           "lone: rounds, each the same job in the service (no watcher) and then in-process.");
 ABSL_FLAG(bool, watch_batches, false,
@@ -111,6 +119,7 @@ struct Config {
   std::vector<std::string> server_flags;
   bool watch_batches = false;
   int client_nice = 0;
+  std::string client_cgroup;  // The cgroup's tasks file, when --client_cpu_shares.
   int lone_rounds = 0;
 };
 
@@ -118,6 +127,25 @@ struct Config {
 std::vector<std::string> Flags(const Config& config, std::vector<std::string> own) {
   own.insert(own.end(), config.server_flags.begin(), config.server_flags.end());
   return own;
+}
+
+constexpr char kCpuCgroupRoot[] = "/sys/fs/cgroup/cpu";
+
+std::string ClientCgroupDir() {
+  return absl::StrCat(kCpuCgroupRoot, "/pr_bench_clients_", getpid());
+}
+
+// A cgroup v1 CPU group for the watcher threads with `shares`; its tasks
+// file, or "" (after saying why) when it cannot be made.
+std::string ClientCgroup(int shares) {
+  const std::string dir = ClientCgroupDir();
+  if (mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST) {
+    std::printf("- --client_cpu_shares: cannot make %s (%s); clients run as usual\n", dir.c_str(),
+                std::strerror(errno));
+    return "";
+  }
+  std::ofstream(dir + "/cpu.shares") << shares << "\n";
+  return dir + "/tasks";
 }
 
 Config ConfigFromFlags() {
@@ -137,6 +165,9 @@ Config ConfigFromFlags() {
     c.server_flags.emplace_back(f);
   c.watch_batches = absl::GetFlag(FLAGS_watch_batches);
   c.client_nice = absl::GetFlag(FLAGS_client_nice);
+  if (const int shares = absl::GetFlag(FLAGS_client_cpu_shares); shares > 0) {
+    c.client_cgroup = ClientCgroup(shares);
+  }
   c.lone_rounds = std::max(1, absl::GetFlag(FLAGS_lone_rounds));
   if (absl::GetFlag(FLAGS_quick)) {
     c.trials = std::min(c.trials, 5000);
@@ -485,6 +516,9 @@ WatchRun RunWatched(const BenchServer& server, Stub& control, const Config& conf
       // As if the clients ran on other machines: below the server.
       if (config.client_nice > 0) {
         (void)setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), config.client_nice);
+      }
+      if (!config.client_cgroup.empty()) {
+        std::ofstream(config.client_cgroup) << syscall(SYS_gettid) << "\n";
       }
       go.wait();
       if (!job_name.empty())
@@ -1227,6 +1261,11 @@ int main(int argc, char** argv) {
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
                 policy_reuse::bench::LoadAverage());
     std::fflush(stdout);
+  }
+  if (!config.client_cgroup.empty()) {
+    std::printf("- watcher threads ran in %s (cpu.shares %d)\n", ClientCgroupDir().c_str(),
+                absl::GetFlag(FLAGS_client_cpu_shares));
+    (void)rmdir(ClientCgroupDir().c_str());  // Empty: its threads have ended.
   }
   if (failures > 0) std::printf("\n%d run(s) had errors; see the status columns.\n", failures);
   return failures > 0 ? 1 : 0;
