@@ -1,5 +1,7 @@
 #include "server/event_sink.h"
 
+#include <sys/resource.h>
+
 #include <utility>
 
 namespace policy_reuse::server {
@@ -33,7 +35,7 @@ absl::Status EventSink::Flush(bool* cancel_requested, const std::string* checkpo
 }
 
 absl::Status EventSink::FlushBehind(bool* cancel_requested) {
-  if (options_.max_batches_behind <= 0) return Flush(cancel_requested);
+  if (options_.max_batches_behind <= 0 || NoCoreToSpare()) return Flush(cancel_requested);
   next_flush_ = absl::Now() + options_.flush_interval;
   absl::MutexLock lock(&mu_);
   *cancel_requested = cancel_seen_;
@@ -64,6 +66,14 @@ absl::Status EventSink::Finish(const pb::Policy* policy, const std::string* q_bi
     final_.clear();
   }
   return s;
+}
+
+bool EventSink::NoCoreToSpare() {
+  rusage usage{};
+  if (getrusage(RUSAGE_THREAD, &usage) != 0) return false;
+  const bool preempted = usage.ru_nivcsw > involuntary_switches_ && involuntary_switches_ >= 0;
+  involuntary_switches_ = usage.ru_nivcsw;
+  return preempted;
 }
 
 EventSink::Write EventSink::TakePending() {

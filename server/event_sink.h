@@ -119,7 +119,9 @@ class EventSink {
   absl::Status Flush(bool* cancel_requested, const std::string* checkpoint = nullptr);
 
   // Flush without the checkpoint, left to the writer thread: returns at
-  // once unless max_batches_behind batches are still to be written. Errors
+  // once unless max_batches_behind batches are still to be written. (A job
+  // thread that was preempted since the last call writes the batch itself,
+  // as Flush does: there is no core to spare for the writer.) Errors
   // and cancels are those of the writes behind it so far (a failed one is
   // reported once; it and those after it wait for the next Flush or
   // Finish).
@@ -136,6 +138,11 @@ class EventSink {
     pb::Job job;
     std::shared_ptr<const EventBatch> events;
   };
+  // Whether the job's thread was preempted since the last call: then the
+  // machine has no core to spare, and a writer thread would only share the
+  // job's core with it (the scheduler puts a thread it wakes beside its
+  // waker when no core is idle), so the job writes its batch itself.
+  bool NoCoreToSpare();
   // Hands the pending events over as a Write; they count as stored.
   Write TakePending();
   // Waits for the writer thread, then writes what it left, in order.
@@ -165,7 +172,8 @@ class EventSink {
   bool failure_reported_ ABSL_GUARDED_BY(mu_) = false;
   bool cancel_seen_ ABSL_GUARDED_BY(mu_) = false;  // By any write; it stays.
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;
-  std::thread writer_;  // Started by the first FlushBehind.
+  std::thread writer_;              // Started by the first FlushBehind.
+  long involuntary_switches_ = -1;  // The job thread's, at the last FlushBehind.
   std::vector<pb::JobEvent> final_;
   absl::Time next_flush_ = absl::Now() + options_.flush_interval;
   int64_t floor_micros_ = absl::ToUnixMicros(absl::Now());  // No event is stamped earlier.
