@@ -56,6 +56,25 @@ class EventSinkTest : public ::testing::Test {
     return t;
   }
 
+  // Another run takes the job over (a restart re-queued it), so the lease
+  // of claimed_ is stale.
+  void TakeOverByAnotherRun() {
+    ASSERT_TRUE(store_->InterruptRunningJobs().ok());
+    auto second = store_->ClaimJob(id_, "runner-b");
+    ASSERT_TRUE(second.ok()) << second.status();
+  }
+
+  // Ends a stale run as a job would: its end is refused, nothing it wrote
+  // is stored (the store still holds `stored` events) or published.
+  void ExpectStaleEndRefused(EventSink& stale, pb::Job& job, size_t stored) {
+    stale.EmitFinal(StateEvent(pb::JOB_STATE_SUCCEEDED, ""));
+    job.set_state(pb::JOB_STATE_SUCCEEDED);
+    EXPECT_TRUE(absl::IsAborted(stale.Finish(nullptr, nullptr)));
+    EXPECT_EQ(Stored().size(), stored);
+    absl::SleepFor(absl::Milliseconds(50));  // Give a wrong delivery time to show.
+    EXPECT_EQ(stream_->last_sequence(), claimed_.last_sequence);
+  }
+
   std::vector<pb::JobEvent> Stored() {
     auto events = store_->ReadEvents(id_, 0, 1000);
     EXPECT_TRUE(events.ok()) << events.status();
@@ -176,20 +195,12 @@ TEST_F(EventSinkTest, TheEndComesAfterEveryEventAndIsStoredWithTheJob) {
 TEST_F(EventSinkTest, AStaleRunStoresAndPublishesNothing) {
   pb::Job job = claimed_.job;
   auto stale = Sink(job, claimed_.lease, 3, claimed_.last_sequence);
-  // The job is taken over by another run (a restart re-queued it).
-  ASSERT_TRUE(store_->InterruptRunningJobs().ok());
-  auto second = store_->ClaimJob(id_, "runner-b");
-  ASSERT_TRUE(second.ok()) << second.status();
+  TakeOverByAnotherRun();
   const size_t before = Stored().size();
   stale->EmitTrial(TrialWithGain(1, 0.5));
   bool cancel = false;
   EXPECT_TRUE(absl::IsAborted(stale->Flush(&cancel)));
-  stale->EmitFinal(StateEvent(pb::JOB_STATE_SUCCEEDED, ""));
-  job.set_state(pb::JOB_STATE_SUCCEEDED);
-  EXPECT_TRUE(absl::IsAborted(stale->Finish(nullptr, nullptr)));
-  EXPECT_EQ(Stored().size(), before);
-  absl::SleepFor(absl::Milliseconds(50));  // Give a wrong delivery time to show.
-  EXPECT_EQ(stream_->last_sequence(), claimed_.last_sequence);
+  ExpectStaleEndRefused(*stale, job, before);
 }
 
 // A job's periodic batches are committed behind it, by the sink's writer
@@ -244,9 +255,7 @@ TEST_F(EventSinkTest, ACancelSeenByAWriteBehindReachesTheJob) {
 TEST_F(EventSinkTest, AWriteBehindThatFailsStopsTheWritesAfterIt) {
   pb::Job job = claimed_.job;
   auto stale = Sink(job, claimed_.lease, 3, claimed_.last_sequence);
-  ASSERT_TRUE(store_->InterruptRunningJobs().ok());
-  auto second = store_->ClaimJob(id_, "runner-b");
-  ASSERT_TRUE(second.ok()) << second.status();
+  TakeOverByAnotherRun();
   const size_t before = Stored().size();
   bool cancel = false;
   absl::Status s;
@@ -257,12 +266,7 @@ TEST_F(EventSinkTest, AWriteBehindThatFailsStopsTheWritesAfterIt) {
   }
   EXPECT_TRUE(absl::IsAborted(s)) << s;
   EXPECT_TRUE(absl::IsAborted(stale->FlushBehind(&cancel)));  // It stays.
-  stale->EmitFinal(StateEvent(pb::JOB_STATE_SUCCEEDED, ""));
-  job.set_state(pb::JOB_STATE_SUCCEEDED);
-  EXPECT_TRUE(absl::IsAborted(stale->Finish(nullptr, nullptr)));
-  EXPECT_EQ(Stored().size(), before);
-  absl::SleepFor(absl::Milliseconds(50));  // Give a wrong delivery time to show.
-  EXPECT_EQ(stream_->last_sequence(), claimed_.last_sequence);
+  ExpectStaleEndRefused(*stale, job, before);
 }
 
 }  // namespace
