@@ -32,6 +32,10 @@ struct EventSinkOptions {
   // Batches that FlushBehind may leave to the sink's writer thread before it
   // waits for the store; 0 makes FlushBehind write at once, as Flush does.
   int max_batches_behind = 2;
+  // FlushBehind writes at once when the job's thread was preempted since
+  // the last one (no core to spare for the writer). Tests turn it off to
+  // exercise the writer whatever the machine's load.
+  bool write_inline_when_preempted = true;
 };
 
 // Numbers a run's events, stores them in batches under the run's lease and
@@ -70,7 +74,10 @@ class EventSink {
         next_(next),
         options_(options),
         pending_(stored + 1, options.batch_events) {}
-  // Waits for the batches left to the writer thread.
+  // Waits for the write under way, if any, and drops the batches not yet
+  // written: a run that leaves without Flush or Finish (its lease lost, the
+  // database out of reach) is resumed from its checkpoint by another, which
+  // regenerates them.
   ~EventSink();
   EventSink(const EventSink&) = delete;
   EventSink& operator=(const EventSink&) = delete;
@@ -113,23 +120,26 @@ class EventSink {
   }
 
   // Stores the job row and the pending events (with `checkpoint`, covering
-  // them all, when given) in one transaction, then publishes the events.
-  // While catching up there is nothing new to store. Sets *cancel_requested
-  // when the store (this write or one behind) saw a cancel requested.
+  // them all, when given) in one transaction, then publishes the events;
+  // first, in order, the batches left behind (see FlushBehind), each
+  // published once stored even if a later write fails. While catching up
+  // there is nothing new to store. Sets *cancel_requested when the store
+  // (this write or one behind) saw a cancel requested.
   absl::Status Flush(bool* cancel_requested, const std::string* checkpoint = nullptr);
 
   // Flush without the checkpoint, left to the writer thread: returns at
   // once unless max_batches_behind batches are still to be written. (A job
   // thread that was preempted since the last call writes the batch itself,
   // as Flush does: there is no core to spare for the writer.) Errors
-  // and cancels are those of the writes behind it so far (a failed one is
-  // reported once; it and those after it wait for the next Flush or
-  // Finish).
+  // and cancels are those of the writes behind it so far: after a failed
+  // one, every call returns its error, keeping the events pending, until
+  // Flush or Finish writes what it left.
   absl::Status FlushBehind(bool* cancel_requested);
 
   // Stores the job's end: the pending and final events with the job row in
-  // its terminal state and, when given, the learned policy. Nothing is
-  // published or kept when it fails.
+  // its terminal state and, when given, the learned policy, after the
+  // batches left behind (as Flush). Nothing of the end is published or kept
+  // when it fails.
   absl::Status Finish(const pb::Policy* policy, const std::string* q_binary);
 
  private:
@@ -169,7 +179,6 @@ class EventSink {
   std::deque<Write> behind_ ABSL_GUARDED_BY(mu_);  // Not yet written, in order.
   bool writing_ ABSL_GUARDED_BY(mu_) = false;      // The front one is being written.
   absl::Status failed_ ABSL_GUARDED_BY(mu_);       // Stops the writer until WriteBehindNow.
-  bool failure_reported_ ABSL_GUARDED_BY(mu_) = false;
   bool cancel_seen_ ABSL_GUARDED_BY(mu_) = false;  // By any write; it stays.
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;
   std::thread writer_;              // Started by the first FlushBehind.

@@ -42,6 +42,7 @@ class EventSinkTest : public ::testing::Test {
     EventSinkOptions options;
     options.batch_events = 4;
     options.flush_interval = absl::InfiniteDuration();
+    options.write_inline_when_preempted = false;  // The writer, however loaded the machine.
     return std::make_unique<EventSink>(*store_, streams_, stream_, job, lease, next, stored,
                                        options);
   }
@@ -212,7 +213,9 @@ TEST_F(EventSinkTest, BatchesWrittenBehindTheJobAreStoredInOrderBeforeItsEnd) {
   bool cancel = true;
   for (int t = 1; t <= 40; ++t) {
     sink->EmitTrial(TrialWithGain(t, 0.01 * t));
-    if (sink->FlushDue(absl::Now())) ASSERT_TRUE(sink->FlushBehind(&cancel).ok()) << t;
+    if (sink->FlushDue(absl::Now())) {
+      ASSERT_TRUE(sink->FlushBehind(&cancel).ok()) << t;
+    }
   }
   EXPECT_FALSE(cancel);
   sink->EmitTrial(TrialWithGain(41, 0.41));  // Pending at the end.
@@ -238,7 +241,9 @@ TEST_F(EventSinkTest, ACancelSeenByAWriteBehindReachesTheJob) {
   const absl::Time deadline = absl::Now() + absl::Seconds(10);
   for (int t = 1; !cancel && absl::Now() < deadline; ++t) {
     sink->EmitTrial(TrialWithGain(t, 1.0));
-    if (sink->FlushDue(absl::Now())) ASSERT_TRUE(sink->FlushBehind(&cancel).ok());
+    if (sink->FlushDue(absl::Now())) {
+      ASSERT_TRUE(sink->FlushBehind(&cancel).ok());
+    }
     if (!cancel) absl::SleepFor(absl::Milliseconds(1));
   }
   EXPECT_TRUE(cancel);

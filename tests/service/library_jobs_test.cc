@@ -39,7 +39,7 @@ class LibraryModuleTest : public ::testing::Test {
     // Walls all round, free cells inside.
     const std::string wall(width, '#');
     std::string text = wall + "\n";
-    for (int y = 1; y < 9; ++y) text += "#" + std::string(width - 2, '.') + "#\n";
+    for (int y = 1; y < 9; ++y) absl::StrAppend(&text, "#", std::string(width - 2, '.'), "#\n");
     text += wall + "\n";
     request.mutable_domain()->set_map_text(text);
     return request;

@@ -107,7 +107,7 @@ TEST_F(MethodsTest, DefaultSubmitOnALibraryLargerThanKsUsesThePrior) {
     for (int x = 0; x < map.width() && imported < 119; ++x) {
       if (map.IsWall(x, y) || (x == 12 && (y == 15 || y == 14))) continue;
       if (std::abs(x - 12) + std::abs(y - 15) < 6) continue;  // None near Omega but `near`.
-      ImportOffice(*stub_, "p" + std::to_string(imported), x, y,
+      ImportOffice(*stub_, absl::StrCat("p", imported), x, y,
                    ConvergedOfficePolicy(1 + imported % 4));
       ++imported;
     }
