@@ -18,7 +18,7 @@ EventSink::~EventSink() {
 absl::Status EventSink::Flush(bool* cancel_requested, const std::string* checkpoint) {
   next_flush_ = absl::Now() + options_.flush_interval;
   bool cancel_behind = false;
-  const absl::Status behind = WriteBehindNow(&cancel_behind);
+  absl::Status behind = WriteBehindNow(&cancel_behind);
   *cancel_requested = cancel_behind;
   if (!behind.ok()) return behind;
   if (pending_.empty() && checkpoint == nullptr) return absl::OkStatus();
@@ -89,12 +89,22 @@ bool EventSink::NoCoreToSpare() {
   return preempted;
 }
 
+std::shared_ptr<const EventBatch> EventSink::TakeBatch() {
+  stored_ = pending_.last_sequence();
+  auto batch = std::make_shared<const EventBatch>(std::move(pending_));
+  pending_ = EventBatch(stored_ + 1, options_.batch_events);
+  return batch;
+}
+
 EventSink::Write EventSink::TakePending() {
   job_.set_last_sequence(pending_.last_sequence());
-  stored_ = pending_.last_sequence();
-  Write write{job_, std::make_shared<const EventBatch>(std::move(pending_))};
-  pending_ = EventBatch(stored_ + 1, options_.batch_events);
-  return write;
+  return Write{job_, TakeBatch()};
+}
+
+absl::StatusOr<bool> EventSink::StoreAndPublish(const Write& write) {
+  auto cancel = store_.RecordProgress(write.job, lease_, *write.events);
+  if (cancel.ok()) streams_.PublishLater(stream_, write.events);
+  return cancel;
 }
 
 absl::Status EventSink::WriteBehindNow(bool* cancel_requested) {
@@ -111,8 +121,7 @@ absl::Status EventSink::WriteBehindNow(bool* cancel_requested) {
   }
   // The writer is stopped by its failure: write what it left, in order.
   for (; !left.empty(); left.pop_front()) {
-    const Write& w = left.front();
-    auto cancel = store_.RecordProgress(w.job, lease_, *w.events);
+    auto cancel = StoreAndPublish(left.front());
     if (!cancel.ok()) {
       absl::MutexLock lock(&mu_);
       behind_.swap(left);
@@ -124,7 +133,6 @@ absl::Status EventSink::WriteBehindNow(bool* cancel_requested) {
       absl::MutexLock lock(&mu_);
       cancel_seen_ = true;
     }
-    streams_.PublishLater(stream_, w.events);
   }
   absl::MutexLock lock(&mu_);
   failed_ = absl::OkStatus();
@@ -146,8 +154,7 @@ void EventSink::WriterLoop() {
       // Stays at the front (no one else takes from behind_ while writing_).
       write = &behind_.front();
     }
-    auto cancel = store_.RecordProgress(write->job, lease_, *write->events);
-    if (cancel.ok()) streams_.PublishLater(stream_, write->events);
+    auto cancel = StoreAndPublish(*write);
     absl::MutexLock lock(&mu_);
     writing_ = false;
     if (cancel.ok()) {
@@ -171,10 +178,7 @@ google::protobuf::Timestamp EventSink::Stamp(google::protobuf::Timestamp t) {
 }
 
 void EventSink::Publish() {
-  if (pending_.empty()) return;
-  stored_ = pending_.last_sequence();
-  streams_.PublishLater(stream_, std::make_shared<const EventBatch>(std::move(pending_)));
-  pending_ = EventBatch(stored_ + 1, options_.batch_events);
+  if (!pending_.empty()) streams_.PublishLater(stream_, TakeBatch());
 }
 
 }  // namespace policy_reuse::server

@@ -12,6 +12,7 @@
 
 #include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
@@ -153,8 +154,13 @@ class EventSink {
   // job's core with it (the scheduler puts a thread it wakes beside its
   // waker when no core is idle), so the job writes its batch itself.
   bool NoCoreToSpare();
-  // Hands the pending events over as a Write; they count as stored.
+  // The pending events as a batch; they count as stored.
+  std::shared_ptr<const EventBatch> TakeBatch();
+  // The same with the job row, as a Write.
   Write TakePending();
+  // Stores `write` and, once it is committed, publishes its events.
+  // Returns whether a cancel was requested.
+  absl::StatusOr<bool> StoreAndPublish(const Write& write);
   // Waits for the writer thread, then writes what it left, in order.
   absl::Status WriteBehindNow(bool* cancel_requested);
   void WriterLoop();

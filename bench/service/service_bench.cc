@@ -566,12 +566,17 @@ WatchRun RunWatched(const BenchServer& server, Stub& control, const Config& conf
   return run;
 }
 
-// The watched job's trials/s by the server's own account (Job.start_time to
-// end_time); 0 when it did not succeed or was a replay.
+// How long `job` ran by the server's own account: from its claim to its end.
+double RanSeconds(const pb::Job& job) {
+  return TimestampSeconds(job.end_time()) - TimestampSeconds(job.start_time());
+}
+
+// The watched job's trials/s by that account; 0 when it did not succeed or
+// was a replay.
 double JobTrialRate(const WatchRun& run) {
   const Progress& p = run.progress;
   if (run.replay || !p.last.has_value() || p.last->state() != pb::JOB_STATE_SUCCEEDED) return 0;
-  const double ran = TimestampSeconds(p.last->end_time()) - TimestampSeconds(p.last->start_time());
+  const double ran = RanSeconds(*p.last);
   return ran > 0 ? p.last->spec().total_trials().value() / ran : 0;
 }
 
@@ -606,8 +611,7 @@ void AddWatchRow(Table& table, const WatchRun& run) {
     // its end (Job.start_time, end_time). A poller in this process sees the
     // end later: its gRPC events can wait on a poller thread that is one of
     // the nice-19 watcher threads (see "GetJob p50 / max").
-    const pb::Job& job = *p.last;
-    const double ran = TimestampSeconds(job.end_time()) - TimestampSeconds(job.start_time());
+    const double ran = RanSeconds(*p.last);
     const double seen = p.ended - p.submitted;
     row.push_back(Count(JobTrialRate(run)));
     row.push_back(absl::StrCat(Fixed(ran, 2), " / ", Fixed(seen, 2)));
@@ -617,7 +621,7 @@ void AddWatchRow(Table& table, const WatchRun& run) {
                   Fixed(run.job_thread->on_cpu, 2), " / ", Fixed(run.job_thread->waiting, 2), " / ",
                   Fixed(std::max(0.0, ran - run.job_thread->on_cpu - run.job_thread->waiting), 2))
             : "-");
-    std::vector<double> polls = p.poll_ms;
+    std::vector<double> polls = p.poll_ms;  // Percentile sorts it: back() is the max.
     row.push_back(polls.empty() ? "-"
                                 : absl::StrCat(Fixed(Percentile(polls, 0.5), 1), " / ",
                                                Fixed(polls.back(), 0)));
