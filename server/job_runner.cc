@@ -353,11 +353,10 @@ absl::StatusOr<JobInputs> LoadInputs(Store& store, PolicyTableCache& tables,
   if (!env.ok()) return env.status();
   JobInputs inputs;
   inputs.env = std::make_unique<Environment>(*std::move(env));
-  for (const std::string& name : spec.candidate_policies()) {
-    auto q = LoadPolicyTable(store, tables, name, "candidate");
-    if (!q.ok()) return q.status();
-    inputs.candidates.push_back(*std::move(q));
-  }
+  auto candidates = LoadPolicies(store, tables, spec.candidate_policies(), "candidate");
+  if (!candidates.ok()) return candidates.status();
+  for (StoredPolicy& candidate : *candidates)
+    inputs.candidates.push_back(std::move(candidate.table));
   return inputs;
 }
 

@@ -510,6 +510,8 @@ class PostgresStore final : public Store {
   absl::Status DeleteDomain(const std::string& id) override;
   absl::Status InsertPolicy(const pb::Policy& policy, const std::string& q_binary) override;
   absl::StatusOr<pb::Policy> GetPolicy(const std::string& id) override;
+  absl::StatusOr<std::vector<std::optional<pb::Policy>>> FindPolicies(
+      const std::vector<std::string>& ids) override;
   absl::StatusOr<std::string> GetPolicyTable(const std::string& id) override;
   absl::StatusOr<Page<pb::Policy>> ListPolicies(const PolicyFilter& filter, int page_size,
                                                 const std::string& after) override;
@@ -902,6 +904,25 @@ absl::StatusOr<pb::Policy> PostgresStore::GetPolicy(const std::string& id) {
   });
   if (!s.ok()) return s;
   return policy;
+}
+
+absl::StatusOr<std::vector<std::optional<pb::Policy>>> PostgresStore::FindPolicies(
+    const std::vector<std::string>& ids) {
+  std::vector<std::optional<pb::Policy>> found;
+  if (ids.empty()) return found;
+  const std::string sql = absl::StrCat("SELECT id, meta FROM policies WHERE id IN (",
+                                       ParameterList(ids.size(), /*numbered=*/true), ")");
+  absl::Status s = Read([&](Tx& tx) -> absl::Status {
+    const pqxx::result r = tx.exec_params(sql, pqxx::prepare::make_dynamic_params(ids));
+    PolicyRows rows(ids);
+    for (const auto& row : r) {
+      if (auto s = rows.Add(row[0].as<std::string>(), BytesOf(row[1])); !s.ok()) return s;
+    }
+    found = rows.InOrder();
+    return absl::OkStatus();
+  });
+  if (!s.ok()) return s;
+  return found;
 }
 
 absl::StatusOr<std::string> PostgresStore::GetPolicyTable(const std::string& id) {

@@ -30,21 +30,15 @@ absl::StatusOr<SimilarityInputs> LoadInputs(Store& store, PolicyTableCache& tabl
   auto map = LoadDomainMap(store, spec);
   if (!map.ok()) return map.status();
   SimilarityInputs inputs{*std::move(map), {}, {}, {}};
-  for (const std::string& name : spec.candidate_policies()) {
-    auto id = ParsePolicyName("policy", name);
-    if (!id.ok()) return id.status();
-    auto policy = store.GetPolicy(*id);
-    if (!policy.ok()) {
-      return absl::Status(policy.status().code(),
-                          absl::StrCat(name, ": ", policy.status().message()));
-    }
-    auto task = TaskFromProto(name, policy->task(), inputs.map);
+  auto policies = LoadPolicies(store, tables, spec.candidate_policies(), "policy");
+  if (!policies.ok()) return policies.status();
+  for (int i = 0; i < spec.candidate_policies_size(); ++i) {
+    StoredPolicy& policy = (*policies)[i];
+    auto task = TaskFromProto(spec.candidate_policies(i), policy.meta.task(), inputs.map);
     if (!task.ok()) return task.status();
-    auto q = LoadPolicyTable(store, tables, name, "policy", &*policy);
-    if (!q.ok()) return q.status();
-    inputs.tables.push_back(*std::move(q));
+    inputs.tables.push_back(std::move(policy.table));
     inputs.tasks.push_back(*std::move(task));
-    inputs.task_protos.push_back(policy->task());
+    inputs.task_protos.push_back(policy.meta.task());
   }
   return inputs;
 }

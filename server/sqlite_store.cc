@@ -557,6 +557,30 @@ absl::StatusOr<pb::Policy> SqliteStore::GetPolicy(const std::string& id) {
   return policy;
 }
 
+absl::StatusOr<std::vector<std::optional<pb::Policy>>> SqliteStore::FindPolicies(
+    const std::vector<std::string>& ids) {
+  std::vector<std::optional<pb::Policy>> found;
+  if (ids.empty()) return found;
+  const std::string sql = absl::StrCat("SELECT id, meta FROM policies WHERE id IN (",
+                                       ParameterList(ids.size(), /*numbered=*/false), ")");
+  absl::Status s = Read([&](Connection& db) -> absl::Status {
+    auto stmt = db.Prepare(sql);
+    if (!stmt.ok()) return stmt.status();
+    for (size_t i = 0; i < ids.size(); ++i) stmt->Bind(static_cast<int>(i) + 1, ids[i]);
+    PolicyRows rows(ids);
+    for (;;) {
+      auto row = stmt->Step();
+      if (!row.ok()) return row.status();
+      if (!*row) break;
+      if (auto s = rows.Add(stmt->ColumnText(0), stmt->ColumnBlob(1)); !s.ok()) return s;
+    }
+    found = rows.InOrder();
+    return absl::OkStatus();
+  });
+  if (!s.ok()) return s;
+  return found;
+}
+
 absl::StatusOr<std::string> SqliteStore::GetPolicyTable(const std::string& id) {
   std::string bytes;
   absl::Status s = Read([&](Connection& db) -> absl::Status {

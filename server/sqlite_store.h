@@ -51,6 +51,8 @@ class SqliteStore final : public Store {
   absl::Status DeleteDomain(const std::string& id) override;
   absl::Status InsertPolicy(const pb::Policy& policy, const std::string& q_binary) override;
   absl::StatusOr<pb::Policy> GetPolicy(const std::string& id) override;
+  absl::StatusOr<std::vector<std::optional<pb::Policy>>> FindPolicies(
+      const std::vector<std::string>& ids) override;
   absl::StatusOr<std::string> GetPolicyTable(const std::string& id) override;
   absl::StatusOr<Page<pb::Policy>> ListPolicies(const PolicyFilter& filter, int page_size,
                                                 const std::string& after) override;

@@ -32,6 +32,38 @@ absl::StatusOr<int64_t> JobIdFromName(const std::string& name) {
   return id;
 }
 
+std::string ParameterList(size_t n, bool numbered) {
+  std::string list;
+  for (size_t i = 1; i <= n; ++i) {
+    if (i > 1) list += ", ";
+    if (numbered) {
+      absl::StrAppend(&list, "$", i);
+    } else {
+      list += "?";
+    }
+  }
+  return list;
+}
+
+absl::Status PolicyRows::Add(const std::string& id, const std::string& meta) {
+  pb::Policy policy;
+  if (!policy.ParseFromString(meta)) {
+    return absl::DataLossError(absl::StrCat("stored policy policies/", id, " does not parse"));
+  }
+  rows_[id] = std::move(policy);
+  return absl::OkStatus();
+}
+
+std::vector<std::optional<pb::Policy>> PolicyRows::InOrder() const {
+  std::vector<std::optional<pb::Policy>> in_order;
+  in_order.reserve(ids_.size());
+  for (const std::string& id : ids_) {
+    const auto it = rows_.find(id);
+    in_order.push_back(it == rows_.end() ? std::nullopt : std::make_optional(it->second));
+  }
+  return in_order;
+}
+
 std::string LabelsJson(const google::protobuf::Map<std::string, std::string>& labels) {
   nlohmann::json j = nlohmann::json::object();
   for (const auto& [k, v] : labels) j[k] = v;

@@ -7,9 +7,11 @@
 #define POLICY_REUSE_SERVER_STORE_ROWS_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
@@ -37,6 +39,26 @@ absl::StatusOr<int64_t> JobIdFromName(const std::string& name);
 
 // The labels as a JSON object, the form both backends filter on.
 std::string LabelsJson(const google::protobuf::Map<std::string, std::string>& labels);
+
+// The parameters of an SQL list of `n` values: "?, ?, ?" for SQLite,
+// "$1, $2, $3" for PostgreSQL (`numbered`).
+std::string ParameterList(size_t n, bool numbered);
+
+// The rows a FindPolicies query reads (in any order), put back in the order
+// of the ids asked for.
+class PolicyRows {
+ public:
+  // `ids` must outlive this.
+  explicit PolicyRows(const std::vector<std::string>& ids) : ids_(ids) {}
+  // A row: its id and its meta bytes. DATA_LOSS when they do not parse.
+  absl::Status Add(const std::string& id, const std::string& meta);
+  // An entry per id asked for, empty where no row had it.
+  std::vector<std::optional<pb::Policy>> InOrder() const;
+
+ private:
+  const std::vector<std::string>& ids_;
+  absl::flat_hash_map<std::string, pb::Policy> rows_;
+};
 
 // The built-in office domain, created now.
 pb::Domain OfficeDomain();

@@ -21,37 +21,68 @@ absl::StatusOr<GridMap> LoadDomainMap(Store& store, const policyreuse::v1::JobSp
   return map;
 }
 
-absl::StatusOr<std::shared_ptr<const QTable>> LoadPolicyTable(Store& store, PolicyTableCache& cache,
-                                                              const std::string& name,
-                                                              const std::string& what,
-                                                              const policyreuse::v1::Policy* meta) {
-  auto id = ParsePolicyName(what, name);
-  if (!id.ok()) return id.status();
-  const auto about = [&](const absl::Status& s) {
-    return absl::Status(s.code(), absl::StrCat(what, " ", name, ": ", s.message()));
-  };
-  policyreuse::v1::Policy read;
-  if (meta == nullptr) {
-    auto policy = store.GetPolicy(*id);
-    if (!policy.ok()) return about(policy.status());
-    read = *std::move(policy);
-    meta = &read;
-  }
-  const PolicyVersion version = PolicyVersion::Of(*id, *meta);
+namespace {
+
+// The table of `policy` (version `meta`) from `cache`, or else read from the
+// store, checked, decoded and cached.
+absl::StatusOr<std::shared_ptr<const QTable>> TableOf(Store& store, PolicyTableCache& cache,
+                                                      const std::string& id,
+                                                      const policyreuse::v1::Policy& meta) {
+  const PolicyVersion version = PolicyVersion::Of(id, meta);
   if (auto cached = cache.Find(version)) return cached;
   // The store checks the bytes against the row's checksum.
-  auto bytes = store.GetPolicyTable(*id);
-  if (!bytes.ok()) return about(bytes.status());
+  auto bytes = store.GetPolicyTable(id);
+  if (!bytes.ok()) return bytes.status();
   auto q = DecodeQTableBinary(*bytes);
   if (!q.ok()) {
-    return absl::DataLossError(absl::StrCat("the stored Q table of ", what, " ", name,
-                                            " is damaged: ", q.status().message()));
+    return absl::DataLossError(
+        absl::StrCat("the stored Q table is damaged: ", q.status().message()));
   }
   auto table = std::make_shared<const QTable>(*std::move(q));
   // The table read is the version asked about unless the policy was
   // replaced between the two reads; then it serves this job, uncached.
   if (QTableChecksumTrailer(*bytes) == version.checksum) cache.Insert(version, table);
   return table;
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<StoredPolicy>> LoadPolicies(
+    Store& store, PolicyTableCache& cache,
+    const google::protobuf::RepeatedPtrField<std::string>& names, const std::string& what) {
+  std::vector<std::string> ids;
+  ids.reserve(names.size());
+  for (const std::string& name : names) {
+    auto id = ParsePolicyName(what, name);
+    if (!id.ok()) return id.status();
+    ids.push_back(*std::move(id));
+  }
+  auto metas = store.FindPolicies(ids);
+  if (!metas.ok()) return metas.status();
+  std::vector<StoredPolicy> policies;
+  policies.reserve(ids.size());
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const auto about = [&](const absl::Status& s) {
+      return absl::Status(s.code(), absl::StrCat(what, " ", names[i], ": ", s.message()));
+    };
+    if (!(*metas)[i].has_value()) {
+      return about(absl::NotFoundError(absl::StrCat(names[i], " does not exist")));
+    }
+    auto table = TableOf(store, cache, ids[i], *(*metas)[i]);
+    if (!table.ok()) return about(table.status());
+    policies.push_back({*std::move((*metas)[i]), *std::move(table)});
+  }
+  return policies;
+}
+
+absl::StatusOr<std::shared_ptr<const QTable>> LoadPolicyTable(Store& store, PolicyTableCache& cache,
+                                                              const std::string& name,
+                                                              const std::string& what) {
+  google::protobuf::RepeatedPtrField<std::string> names;
+  names.Add()->assign(name);
+  auto policies = LoadPolicies(store, cache, names, what);
+  if (!policies.ok()) return policies.status();
+  return std::move(policies->front().table);
 }
 
 }  // namespace policy_reuse::server

@@ -9,6 +9,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "common/grid_map.h"
@@ -22,15 +23,25 @@ namespace policy_reuse::server {
 // The map of `spec.domain`.
 absl::StatusOr<GridMap> LoadDomainMap(Store& store, const policyreuse::v1::JobSpec& spec);
 
-// The Q table of the policy named `name` ("policies/{id}") as stored now:
-// the one in `cache` when it holds this version of the policy (same
-// checksum and creation time), else read, checked, decoded and cached.
-// `what` says what the policy is to the job in messages ("candidate",
-// "policy"). `meta`, when the caller has read the policy already, saves
-// reading it again.
-absl::StatusOr<std::shared_ptr<const QTable>> LoadPolicyTable(
-    Store& store, PolicyTableCache& cache, const std::string& name, const std::string& what,
-    const policyreuse::v1::Policy* meta = nullptr);
+// A policy of a job and its Q table as stored now.
+struct StoredPolicy {
+  policyreuse::v1::Policy meta;
+  std::shared_ptr<const QTable> table;
+};
+
+// The policies named `names` ("policies/{id}"), in that order: their
+// metadata read together (Store::FindPolicies), and each Q table the one
+// in `cache` when it holds this version of the policy (same checksum and
+// creation time), else read, checked, decoded and cached. `what` says what
+// the policies are to the job in messages ("candidate", "policy").
+absl::StatusOr<std::vector<StoredPolicy>> LoadPolicies(
+    Store& store, PolicyTableCache& cache,
+    const google::protobuf::RepeatedPtrField<std::string>& names, const std::string& what);
+
+// The Q table of the one policy `name`, as LoadPolicies loads it.
+absl::StatusOr<std::shared_ptr<const QTable>> LoadPolicyTable(Store& store, PolicyTableCache& cache,
+                                                              const std::string& name,
+                                                              const std::string& what);
 
 }  // namespace policy_reuse::server
 

@@ -357,15 +357,22 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
                                 kMaxJobCandidates));
   }
   std::set<std::string> seen;
+  std::vector<std::string> ids;
   for (int i = 0; i < spec.candidate_policies_size(); ++i) {
     const std::string field = absl::StrCat("spec.candidate_policies[", i, "]");
     auto id = ParsePolicyName(field, spec.candidate_policies(i));
     if (!id.ok()) return id.status();
     if (!seen.insert(*id).second) return Invalid(field, absl::StrCat("repeats policies/", *id));
-    auto policy = store.GetPolicy(*id);
-    if (!policy.ok())
-      return absl::Status(policy.status().code(),
-                          absl::StrCat(field, ": ", policy.status().message()));
+    ids.push_back(*std::move(id));
+  }
+  // One read for them all.
+  auto policies = store.FindPolicies(ids);
+  if (!policies.ok()) return policies.status();
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const std::string field = absl::StrCat("spec.candidate_policies[", i, "]");
+    const std::optional<pb::Policy>& policy = (*policies)[i];
+    if (!policy.has_value())
+      return absl::NotFoundError(absl::StrCat(field, ": policies/", ids[i], " does not exist"));
     if (policy->domain() != spec.domain()) {
       return Invalid(field, absl::StrCat("is ", policy->name(), " of ", policy->domain(),
                                          ", not of ", spec.domain()));

@@ -266,6 +266,33 @@ TEST_P(StoreContractTest, PolicyListsFilterByDomainGoalsAndLabelsAndPage) {
   EXPECT_THAT(*of_office, ::testing::ElementsAre("a", "b", "c"));
 }
 
+TEST_P(StoreContractTest, FindPoliciesAnswersEachIdInTheOrderAsked) {
+  ASSERT_TRUE(store_->InsertPolicy(PolicyOf("a", 1, 2, {{"team", "nav"}}), Table(1)).ok());
+  ASSERT_TRUE(store_->InsertPolicy(PolicyOf("b", 3, 4), Table(2)).ok());
+  // Out of id order, one missing, one asked twice.
+  auto found = store_->FindPolicies({"b", "gone", "a", "b"});
+  ASSERT_TRUE(found.ok()) << found.status();
+  ASSERT_EQ(found->size(), 4u);
+  ASSERT_TRUE((*found)[0].has_value());
+  EXPECT_EQ((*found)[0]->name(), "policies/b");
+  EXPECT_EQ((*found)[0]->checksum(), QTableChecksum(Table(2)));
+  EXPECT_FALSE((*found)[1].has_value());
+  ASSERT_TRUE((*found)[2].has_value());
+  EXPECT_EQ((*found)[2]->labels().at("team"), "nav");
+  ASSERT_TRUE((*found)[3].has_value());
+  EXPECT_EQ((*found)[3]->name(), "policies/b");
+  auto none = store_->FindPolicies({});
+  ASSERT_TRUE(none.ok()) << none.status();
+  EXPECT_TRUE(none->empty());
+
+  // Metadata that does not parse is DATA_LOSS, naming the policy.
+  Raw("UPDATE policies SET meta = X'FFFF' WHERE id = 'a'",
+      "UPDATE policies SET meta = '\\xffff'::bytea WHERE id = 'a'");
+  auto damaged = store_->FindPolicies({"b", "a"});
+  EXPECT_TRUE(absl::IsDataLoss(damaged.status())) << damaged.status();
+  EXPECT_THAT(std::string(damaged.status().message()), ::testing::HasSubstr("policies/a"));
+}
+
 // --- Submission ---
 
 TEST_P(StoreContractTest, SubmissionReservesThePolicyIdAndIsIdempotentByRequestId) {
