@@ -38,8 +38,14 @@ namespace policy_reuse::server {
 
 class WalCheckpointer {
  public:
-  // SQLite's own threshold (SQLITE_DEFAULT_WAL_AUTOCHECKPOINT).
-  static constexpr int kDefaultPages = 1000;
+  // Four times SQLite's own threshold (SQLITE_DEFAULT_WAL_AUTOCHECKPOINT):
+  // a checkpoint copies each page once however often it was written since
+  // the one before, and the pages every job writes (the jobs table's and
+  // its indexes') are copied once per 4000 log pages instead of per 1000.
+  // Paper jobs per minute +1.4 / +4.8 / +5.8 % in three alternated runs of
+  // 1000 (docs/performance.md); the log grows to 16 MiB (4 KiB pages), 64
+  // at its bound.
+  static constexpr int kDefaultPages = 4000;
   // The log's bound, in multiples of `pages`.
   static constexpr int kHardLimitFactor = 4;
 
