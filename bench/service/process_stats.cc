@@ -16,6 +16,7 @@
 #include <tuple>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 
 namespace policy_reuse::bench {
 
@@ -109,6 +110,18 @@ double PeakRssMb(pid_t pid) {
     if (line.rfind("VmHWM:", 0) == 0) return std::atof(line.c_str() + 6) / 1024.0;
   }
   return -1;
+}
+
+std::string Footprint(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  double rss_mb = -1;
+  int threads = -1;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) rss_mb = std::atof(line.c_str() + 6) / 1024.0;
+    if (line.rfind("Threads:", 0) == 0) threads = std::atoi(line.c_str() + 8);
+  }
+  return absl::StrFormat("peak RSS %.0f MB, %d threads", rss_mb, threads);
 }
 
 double LoadAverage() {

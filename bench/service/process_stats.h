@@ -62,6 +62,10 @@ std::optional<ThreadTimes> BusiestThread(const std::map<int, ThreadTimes>& befor
 // Peak resident set of a process, MB (VmHWM), or -1.
 double PeakRssMb(pid_t pid);
 
+// "peak RSS 54 MB, 18 threads": a process's peak resident set and how many
+// threads it has now (/proc/<pid>/status), for the end of a scenario.
+std::string Footprint(pid_t pid);
+
 // The 1-minute load average.
 double LoadAverage();
 

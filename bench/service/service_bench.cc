@@ -737,9 +737,9 @@ int ScenarioWatch(const Config& config) {
       "a CPU, and the rest of ran (blocked on locks or I/O). CPU: seconds used during the run by "
       "prserver, by this program (watchers, "
       "poller) and by the rest of the machine (in parentheses: niced processes, i.e. other "
-      "developers' builds). Server peak RSS: %.0f MB.\n",
+      "developers' builds). Server: %s.\n",
       absl::FormatDuration(kPollInterval).c_str(), std::max(1, config.trials / 1000),
-      policy_reuse::bench::PeakRssMb(server.pid()));
+      policy_reuse::bench::Footprint(server.pid()).c_str());
   return failures;
 }
 
@@ -819,9 +819,8 @@ int ScenarioLone(const Config& config) {
   std::printf(
       "\nservice s: from just before SubmitTask to the first GetJob poll (every 10 ms) that saw "
       "the job ended, as in the watch scenario. trials/s ratio: in-process s / service s. CPU "
-      "ratio: the in-process thread's CPU time / the job thread's (schedstat). Server peak RSS: "
-      "%.0f MB.\n",
-      policy_reuse::bench::PeakRssMb(server.pid()));
+      "ratio: the in-process thread's CPU time / the job thread's (schedstat). Server: %s.\n",
+      policy_reuse::bench::Footprint(server.pid()).c_str());
   return failures;
 }
 
@@ -969,6 +968,8 @@ int ScenarioSubmit(const Config& config) {
     if (!many.first_error.empty()) ++failures, notes.push_back("many: " + many.first_error);
     notes.push_back(absl::StrCat("after ", config.clients,
                                  " clients: ", Drain(*control, many, config.timeout)));
+    notes.push_back("server of the first two phases: " +
+                    policy_reuse::bench::Footprint(server.pid()));
   }
   {
     // A full queue: one worker, a limit of 1 and one long job holding it.
@@ -996,6 +997,7 @@ int ScenarioSubmit(const Config& config) {
       notes.push_back("queue full: not every call was rejected: " + full.first_error);
     }
     CancelQuietly(*control, job->name());
+    notes.push_back("server of the third phase: " + policy_reuse::bench::Footprint(server.pid()));
   }
   std::printf("%s\n", table.ToString().c_str());
   for (const auto& n : notes) std::printf("- %s\n", n.c_str());
@@ -1116,8 +1118,9 @@ int ScenarioJobs(const Config& config) {
       "first GetJob poll (every %s) that saw the last job ended. s per job per worker: wall x "
       "workers / jobs; a job is selection, reuse, the 1000-trial greedy test and storing the "
       "learned policy. The in-process row runs the same seeds through RunPolicyReuse and "
-      "TestGreedy on as many threads, with no events, no SQLite and no gRPC.\n",
-      absl::FormatDuration(kPollInterval).c_str());
+      "TestGreedy on as many threads, with no events, no SQLite and no gRPC. Server: %s.\n",
+      absl::FormatDuration(kPollInterval).c_str(),
+      policy_reuse::bench::Footprint(server.pid()).c_str());
   return failures;
 }
 
