@@ -910,10 +910,11 @@ absl::StatusOr<std::vector<std::optional<pb::Policy>>> PostgresStore::FindPolici
     const std::vector<std::string>& ids) {
   std::vector<std::optional<pb::Policy>> found;
   if (ids.empty()) return found;
-  const std::string sql = absl::StrCat("SELECT id, meta FROM policies WHERE id IN (",
-                                       ParameterList(ids.size(), /*numbered=*/true), ")");
+  const std::string ids_json = JsonArray(ids);
   absl::Status s = Read([&](Tx& tx) -> absl::Status {
-    const pqxx::result r = tx.exec_params(sql, pqxx::prepare::make_dynamic_params(ids));
+    const pqxx::result r = tx.exec_params(
+        "SELECT id, meta FROM policies WHERE id IN (SELECT jsonb_array_elements_text($1::jsonb))",
+        ids_json);
     PolicyRows rows(ids);
     for (const auto& row : r) {
       if (auto s = rows.Add(row[0].as<std::string>(), BytesOf(row[1])); !s.ok()) return s;

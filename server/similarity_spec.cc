@@ -1,6 +1,6 @@
 #include "server/similarity_spec.h"
 
-#include <set>
+#include <optional>
 #include <string>
 
 #include "absl/strings/str_cat.h"
@@ -85,18 +85,15 @@ absl::StatusOr<pb::JobSpec> NormalizeSimilaritySpec(pb::JobSpec spec, Store& sto
     }
     for (const std::string& id : *ids) spec.add_candidate_policies(PolicyName(id));
   }
-  std::set<std::string> seen;
-  for (int i = 0; i < spec.candidate_policies_size(); ++i) {
+  auto named = FindNamedPolicies(store, spec.candidate_policies(), "spec.candidate_policies");
+  if (!named.ok()) return named.status();
+  for (size_t i = 0; i < named->size(); ++i) {
     const std::string field = absl::StrCat("spec.candidate_policies[", i, "]");
-    auto id = ParsePolicyName(field, spec.candidate_policies(i));
-    if (!id.ok()) return id.status();
-    if (!seen.insert(*id).second) return Invalid(field, absl::StrCat("repeats policies/", *id));
-    auto policy = store.GetPolicy(*id);
-    if (absl::IsNotFound(policy.status())) {
-      return Invalid(
-          field, absl::StrCat("is ", Quote(spec.candidate_policies(i)), ", which does not exist"));
+    const std::optional<pb::Policy>& policy = (*named)[i].policy;
+    if (!policy.has_value()) {
+      return Invalid(field, absl::StrCat("is ", Quote(spec.candidate_policies(static_cast<int>(i))),
+                                         ", which does not exist"));
     }
-    if (!policy.ok()) return policy.status();
     if (policy->domain() != spec.domain()) {
       return Invalid(field,
                      absl::StrCat("is ", policy->name(), " of ", policy->domain(), ", not of ",

@@ -561,12 +561,13 @@ absl::StatusOr<std::vector<std::optional<pb::Policy>>> SqliteStore::FindPolicies
     const std::vector<std::string>& ids) {
   std::vector<std::optional<pb::Policy>> found;
   if (ids.empty()) return found;
-  const std::string sql = absl::StrCat("SELECT id, meta FROM policies WHERE id IN (",
-                                       ParameterList(ids.size(), /*numbered=*/false), ")");
   absl::Status s = Read([&](Connection& db) -> absl::Status {
-    auto stmt = db.Prepare(sql);
+    // One text for any number of ids, so the connection's statement cache
+    // holds it once.
+    auto stmt =
+        db.Prepare("SELECT id, meta FROM policies WHERE id IN (SELECT value FROM json_each(?))");
     if (!stmt.ok()) return stmt.status();
-    for (size_t i = 0; i < ids.size(); ++i) stmt->Bind(static_cast<int>(i) + 1, ids[i]);
+    stmt->Bind(1, JsonArray(ids));
     PolicyRows rows(ids);
     for (;;) {
       auto row = stmt->Step();

@@ -200,10 +200,10 @@ class Store {
   // ALREADY_EXISTS.
   virtual absl::Status InsertPolicy(const pb::Policy& policy, const std::string& q_binary) = 0;
   virtual absl::StatusOr<pb::Policy> GetPolicy(const std::string& id) = 0;
-  // The metadata of each of `ids`, read together (one transaction, one
-  // statement): an entry per id, in the order given, empty where no policy
-  // has that id. What a job reads of its candidates, in one read rather
-  // than one a candidate.
+  // The metadata of each of `ids`, read together (one statement): an entry
+  // per id, in the order given, empty where no policy has that id (a
+  // missing id is not an error). For a job's candidates, at submission and
+  // before it runs: one read rather than one a candidate.
   virtual absl::StatusOr<std::vector<std::optional<pb::Policy>>> FindPolicies(
       const std::vector<std::string>& ids) = 0;
   // The PRQT bytes, checked against the stored checksum (DATA_LOSS).

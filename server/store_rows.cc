@@ -32,17 +32,10 @@ absl::StatusOr<int64_t> JobIdFromName(const std::string& name) {
   return id;
 }
 
-std::string ParameterList(size_t n, bool numbered) {
-  std::string list;
-  for (size_t i = 1; i <= n; ++i) {
-    if (i > 1) list += ", ";
-    if (numbered) {
-      absl::StrAppend(&list, "$", i);
-    } else {
-      list += "?";
-    }
-  }
-  return list;
+std::string JsonArray(const std::vector<std::string>& values) {
+  // Never throws: bytes that are not UTF-8 (no stored id has them) become
+  // U+FFFD, which matches no id either.
+  return nlohmann::json(values).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 absl::Status PolicyRows::Add(const std::string& id, const std::string& meta) {

@@ -40,9 +40,9 @@ absl::StatusOr<int64_t> JobIdFromName(const std::string& name);
 // The labels as a JSON object, the form both backends filter on.
 std::string LabelsJson(const google::protobuf::Map<std::string, std::string>& labels);
 
-// The parameters of an SQL list of `n` values: "?, ?, ?" for SQLite,
-// "$1, $2, $3" for PostgreSQL (`numbered`).
-std::string ParameterList(size_t n, bool numbered);
+// `values` as a JSON array of strings: how both backends pass a list of ids
+// to one SQL text (SQLite's json_each, PostgreSQL's jsonb_array_elements_text).
+std::string JsonArray(const std::vector<std::string>& values);
 
 // The rows a FindPolicies query reads (in any order), put back in the order
 // of the ids asked for.
@@ -50,6 +50,7 @@ class PolicyRows {
  public:
   // `ids` must outlive this.
   explicit PolicyRows(const std::vector<std::string>& ids) : ids_(ids) {}
+  explicit PolicyRows(std::vector<std::string>&& ids) = delete;
   // A row: its id and its meta bytes. DATA_LOSS when they do not parse.
   absl::Status Add(const std::string& id, const std::string& meta);
   // An entry per id asked for, empty where no row had it.

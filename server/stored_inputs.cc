@@ -58,7 +58,10 @@ absl::StatusOr<std::vector<StoredPolicy>> LoadPolicies(
     ids.push_back(*std::move(id));
   }
   auto metas = store.FindPolicies(ids);
-  if (!metas.ok()) return metas.status();
+  if (!metas.ok()) {
+    return absl::Status(metas.status().code(),
+                        absl::StrCat(what, " policies: ", metas.status().message()));
+  }
   std::vector<StoredPolicy> policies;
   policies.reserve(ids.size());
   for (size_t i = 0; i < ids.size(); ++i) {

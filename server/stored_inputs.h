@@ -3,7 +3,8 @@
 //
 // Errors name what they are about: the store's own (NOT_FOUND for a domain
 // or policy deleted since the job was submitted, ...), prefixed with the
-// policy's name; DATA_LOSS when the stored bytes do not decode.
+// policy's name (or, when reading them all fails, with what they are);
+// DATA_LOSS when the stored bytes do not decode.
 #ifndef POLICY_REUSE_SERVER_STORED_INPUTS_H_
 #define POLICY_REUSE_SERVER_STORED_INPUTS_H_
 

@@ -304,6 +304,32 @@ absl::StatusOr<QTable> QTableFromProto(absl::string_view field, const pb::QTable
   return q;
 }
 
+absl::StatusOr<std::vector<NamedPolicy>> FindNamedPolicies(
+    Store& store, const google::protobuf::RepeatedPtrField<std::string>& names,
+    absl::string_view field) {
+  std::set<std::string> seen;
+  std::vector<std::string> ids;
+  for (int i = 0; i < names.size(); ++i) {
+    const std::string element = absl::StrCat(field, "[", i, "]");
+    auto id = ParsePolicyName(element, names.Get(i));
+    if (!id.ok()) return id.status();
+    if (!seen.insert(*id).second) return Invalid(element, absl::StrCat("repeats policies/", *id));
+    ids.push_back(*std::move(id));
+  }
+  // One read for them all.
+  auto policies = store.FindPolicies(ids);
+  if (!policies.ok()) {
+    return absl::Status(policies.status().code(),
+                        absl::StrCat(field, ": ", policies.status().message()));
+  }
+  std::vector<NamedPolicy> named;
+  named.reserve(ids.size());
+  for (size_t i = 0; i < ids.size(); ++i) {
+    named.push_back({std::move(ids[i]), std::move((*policies)[i])});
+  }
+  return named;
+}
+
 absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store,
                                              const JobLimits& limits) {
   // Before anything that costs per goal, the copy of the spec included.
@@ -356,25 +382,15 @@ absl::StatusOr<pb::JobSpec> NormalizeJobSpec(const pb::JobSpec& in, Store& store
                    absl::StrCat("has ", spec.candidate_policies_size(), " entries; at most ",
                                 kMaxJobCandidates));
   }
-  std::set<std::string> seen;
-  std::vector<std::string> ids;
-  for (int i = 0; i < spec.candidate_policies_size(); ++i) {
+  auto named = FindNamedPolicies(store, spec.candidate_policies(), "spec.candidate_policies");
+  if (!named.ok()) return named.status();
+  for (size_t i = 0; i < named->size(); ++i) {
     const std::string field = absl::StrCat("spec.candidate_policies[", i, "]");
-    auto id = ParsePolicyName(field, spec.candidate_policies(i));
-    if (!id.ok()) return id.status();
-    if (!seen.insert(*id).second) return Invalid(field, absl::StrCat("repeats policies/", *id));
-    ids.push_back(*std::move(id));
-  }
-  // One read for them all.
-  auto policies = store.FindPolicies(ids);
-  if (!policies.ok()) return policies.status();
-  for (size_t i = 0; i < ids.size(); ++i) {
-    const std::string field = absl::StrCat("spec.candidate_policies[", i, "]");
-    const std::optional<pb::Policy>& policy = (*policies)[i];
-    if (!policy.has_value())
-      return absl::NotFoundError(absl::StrCat(field, ": policies/", ids[i], " does not exist"));
-    if (policy->domain() != spec.domain()) {
-      return Invalid(field, absl::StrCat("is ", policy->name(), " of ", policy->domain(),
+    const NamedPolicy& p = (*named)[i];
+    if (!p.policy.has_value())
+      return absl::NotFoundError(absl::StrCat(field, ": policies/", p.id, " does not exist"));
+    if (p.policy->domain() != spec.domain()) {
+      return Invalid(field, absl::StrCat("is ", p.policy->name(), " of ", p.policy->domain(),
                                          ", not of ", spec.domain()));
     }
   }

@@ -4,7 +4,9 @@
 #ifndef POLICY_REUSE_SERVER_VALIDATION_H_
 #define POLICY_REUSE_SERVER_VALIDATION_H_
 
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
@@ -65,6 +67,18 @@ absl::Status CheckGoalCount(absl::string_view field, const pb::Task& task, int m
 // Label keys: 1-63 of [a-z0-9_.-]; values at most 255 bytes.
 absl::Status ValidateLabels(absl::string_view field,
                             const google::protobuf::Map<std::string, std::string>& labels);
+
+// The policies a spec's repeated field `field` names ("policies/{id}" each),
+// read together (Store::FindPolicies): per name, its id and the policy, or
+// no policy where none has that id. INVALID_ARGUMENT naming the element for
+// a malformed or repeated name; a store error is prefixed with `field`.
+struct NamedPolicy {
+  std::string id;
+  std::optional<pb::Policy> policy;
+};
+absl::StatusOr<std::vector<NamedPolicy>> FindNamedPolicies(
+    Store& store, const google::protobuf::RepeatedPtrField<std::string>& names,
+    absl::string_view field);
 
 // A Q table from the API with the domain's number of states.
 absl::StatusOr<QTable> QTableFromProto(absl::string_view field, const pb::QTable& table,

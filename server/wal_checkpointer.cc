@@ -11,6 +11,15 @@ absl::StatusOr<std::unique_ptr<WalCheckpointer>> WalCheckpointer::Start(
     const std::string& path, Connection& writer, const SqliteOptions& options, int pages) {
   auto conn = Connection::Open(path, options);
   if (!conn.ok()) return conn.status();
+  // When a commit rewinds the log, it truncates the file to this (SQLite
+  // otherwise keeps its largest size for good): a burst past the bound, a
+  // long transaction or readers holding old snapshots leave no lasting
+  // file of up to kHardLimitFactor times the threshold. Pages of 4 KiB, the
+  // default size.
+  if (auto s = writer.Exec(absl::StrCat("PRAGMA journal_size_limit = ", int64_t{pages} * 4096));
+      !s.ok()) {
+    return s;
+  }
   auto checkpointer =
       std::unique_ptr<WalCheckpointer>(new WalCheckpointer(*std::move(conn), pages));
   sqlite3_wal_hook(writer.raw(), &WalCheckpointer::OnCommit, checkpointer.get());

@@ -44,7 +44,7 @@ class WalCheckpointer {
   // its indexes') are copied once per 4000 log pages instead of per 1000.
   // Paper jobs per minute +1.4 / +4.8 / +5.8 % in three alternated runs of
   // 1000 (docs/performance.md); the log grows to 16 MiB (4 KiB pages), 64
-  // at its bound.
+  // at its bound, and the file is cut back to 16 MiB when the log rewinds.
   static constexpr int kDefaultPages = 4000;
   // The log's bound, in multiples of `pages`.
   static constexpr int kHardLimitFactor = 4;

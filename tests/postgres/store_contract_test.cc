@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "common/policy_codec.h"
 #include "common/q_table.h"
 #include "gmock/gmock.h"
@@ -24,6 +25,7 @@
 #include "server/names.h"
 #include "server/postgres_store.h"
 #include "server/store.h"
+#include "server/validation.h"
 #include "tests/postgres/pg_test_cluster.h"
 #include "tests/service/store_test_util.h"
 
@@ -284,6 +286,15 @@ TEST_P(StoreContractTest, FindPoliciesAnswersEachIdInTheOrderAsked) {
   auto none = store_->FindPolicies({});
   ASSERT_TRUE(none.ok()) << none.status();
   EXPECT_TRUE(none->empty());
+  // As many as a job may name.
+  std::vector<std::string> many;
+  for (int i = 0; i < kMaxJobCandidates - 1; ++i) many.push_back(absl::StrCat("p", i));
+  many.push_back("a");
+  auto all = store_->FindPolicies(many);
+  ASSERT_TRUE(all.ok()) << all.status();
+  ASSERT_EQ(all->size(), many.size());
+  EXPECT_FALSE(all->front().has_value());
+  EXPECT_TRUE(all->back().has_value());
 
   // Metadata that does not parse is DATA_LOSS, naming the policy.
   Raw("UPDATE policies SET meta = X'FFFF' WHERE id = 'a'",

@@ -64,5 +64,34 @@ TEST(WalCheckpointerTest, CopiesTheLogBackAndKeepsItBounded) {
   EXPECT_EQ(count->ColumnInt(0), kRounds * 500);
 }
 
+TEST(WalCheckpointerTest, AfterABurstTheLogFileShrinksBackToTheThreshold) {
+  testing::TempDir dir;
+  const std::string path = dir.path() + "/wal.db";
+  auto writer = Connection::Open(path);
+  ASSERT_TRUE(writer.ok()) << writer.status();
+  constexpr int kPages = 256;  // 1 MiB of 4 KiB pages.
+  auto checkpointer = WalCheckpointer::Start(path, **writer, {}, kPages);
+  ASSERT_TRUE(checkpointer.ok()) << checkpointer.status();
+  ASSERT_TRUE((*writer)->Exec("CREATE TABLE t(id INTEGER PRIMARY KEY, data BLOB)").ok());
+  // One transaction of 8 MB: nothing can be copied back before it commits,
+  // so the log grows past its bound.
+  const std::string blob(4000, 'x');
+  ASSERT_TRUE((*writer)->Exec("BEGIN IMMEDIATE").ok());
+  for (int row = 0; row < 2000; ++row) {
+    auto insert = (*writer)->Prepare("INSERT INTO t(data) VALUES(?)");
+    ASSERT_TRUE(insert.ok()) << insert.status();
+    ASSERT_TRUE(insert->BindBlob(1, blob).Run().ok());
+  }
+  ASSERT_TRUE((*writer)->Exec("COMMIT").ok());
+  EXPECT_GE(std::filesystem::file_size(path + "-wal"), 7u << 20);
+  // That commit found the log at its bound and copied it back; the next
+  // ones rewind the log and cut the file.
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE((*writer)->Exec("INSERT INTO t(data) VALUES(x'00')").ok());
+  }
+  EXPECT_LE(std::filesystem::file_size(path + "-wal"), uint64_t{kPages} * 4096);
+  EXPECT_GE((*checkpointer)->writer_checkpoints(), 1);
+}
+
 }  // namespace
 }  // namespace policy_reuse::server
