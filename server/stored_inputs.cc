@@ -5,6 +5,7 @@
 #include "absl/strings/str_cat.h"
 #include "common/policy_codec.h"
 #include "server/names.h"
+#include "server/validation.h"
 
 namespace policy_reuse::server {
 
@@ -50,30 +51,21 @@ absl::StatusOr<std::shared_ptr<const QTable>> TableOf(Store& store, PolicyTableC
 absl::StatusOr<std::vector<StoredPolicy>> LoadPolicies(
     Store& store, PolicyTableCache& cache,
     const google::protobuf::RepeatedPtrField<std::string>& names, const std::string& what) {
-  std::vector<std::string> ids;
-  ids.reserve(names.size());
-  for (const std::string& name : names) {
-    auto id = ParsePolicyName(what, name);
-    if (!id.ok()) return id.status();
-    ids.push_back(*std::move(id));
-  }
-  auto metas = store.FindPolicies(ids);
-  if (!metas.ok()) {
-    return absl::Status(metas.status().code(),
-                        absl::StrCat(what, " policies: ", metas.status().message()));
-  }
+  auto named = FindNamedPolicies(store, names, absl::StrCat(what, " policies"));
+  if (!named.ok()) return named.status();
   std::vector<StoredPolicy> policies;
-  policies.reserve(ids.size());
-  for (size_t i = 0; i < ids.size(); ++i) {
+  policies.reserve(named->size());
+  for (size_t i = 0; i < named->size(); ++i) {
+    NamedPolicy& p = (*named)[i];
     const auto about = [&](const absl::Status& s) {
       return absl::Status(s.code(), absl::StrCat(what, " ", names[i], ": ", s.message()));
     };
-    if (!(*metas)[i].has_value()) {
+    if (!p.policy.has_value()) {
       return about(absl::NotFoundError(absl::StrCat(names[i], " does not exist")));
     }
-    auto table = TableOf(store, cache, ids[i], *(*metas)[i]);
+    auto table = TableOf(store, cache, p.id, *p.policy);
     if (!table.ok()) return about(table.status());
-    policies.push_back({*std::move((*metas)[i]), *std::move(table)});
+    policies.push_back({*std::move(p.policy), *std::move(table)});
   }
   return policies;
 }

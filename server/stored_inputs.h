@@ -34,7 +34,8 @@ struct StoredPolicy {
 // metadata read together (Store::FindPolicies), and each Q table the one
 // in `cache` when it holds this version of the policy (same checksum and
 // creation time), else read, checked, decoded and cached. `what` says what
-// the policies are to the job in messages ("candidate", "policy").
+// the policies are to the job in messages ("candidate", "policy"). A
+// malformed or repeated name is INVALID_ARGUMENT (FindNamedPolicies).
 absl::StatusOr<std::vector<StoredPolicy>> LoadPolicies(
     Store& store, PolicyTableCache& cache,
     const google::protobuf::RepeatedPtrField<std::string>& names, const std::string& what);
