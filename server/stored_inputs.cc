@@ -24,8 +24,8 @@ absl::StatusOr<GridMap> LoadDomainMap(Store& store, const policyreuse::v1::JobSp
 
 namespace {
 
-// The table of `policy` (version `meta`) from `cache`, or else read from the
-// store, checked, decoded and cached.
+// The Q table of policy `id` (its metadata `meta` says which version) from
+// `cache`, or else read from the store, checked, decoded and cached.
 absl::StatusOr<std::shared_ptr<const QTable>> TableOf(Store& store, PolicyTableCache& cache,
                                                       const std::string& id,
                                                       const policyreuse::v1::Policy& meta) {

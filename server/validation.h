@@ -68,14 +68,15 @@ absl::Status CheckGoalCount(absl::string_view field, const pb::Task& task, int m
 absl::Status ValidateLabels(absl::string_view field,
                             const google::protobuf::Map<std::string, std::string>& labels);
 
-// The policies a spec's repeated field `field` names ("policies/{id}" each),
-// read together (Store::FindPolicies): per name, its id and the policy, or
-// no policy where none has that id. INVALID_ARGUMENT naming the element for
-// a malformed or repeated name; a store error is prefixed with `field`.
+// A policy a spec names: its id and, unless none has that id, the policy.
 struct NamedPolicy {
   std::string id;
   std::optional<pb::Policy> policy;
 };
+// The policies a spec's repeated field `field` names ("policies/{id}" each),
+// in order, read together (Store::FindPolicies). INVALID_ARGUMENT naming
+// the element for a malformed or repeated name; a store error is prefixed
+// with `field`.
 absl::StatusOr<std::vector<NamedPolicy>> FindNamedPolicies(
     Store& store, const google::protobuf::RepeatedPtrField<std::string>& names,
     absl::string_view field);

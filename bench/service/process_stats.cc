@@ -103,25 +103,28 @@ std::optional<ThreadTimes> BusiestThread(const std::map<int, ThreadTimes>& befor
   return best;
 }
 
-double PeakRssMb(pid_t pid) {
+namespace {
+
+// The number after `key` ("VmHWM:", "Threads:") in /proc/<pid>/status, or -1.
+double StatusValue(pid_t pid, const std::string& key) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");
   std::string line;
   while (std::getline(in, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) return std::atof(line.c_str() + 6) / 1024.0;
+    if (line.rfind(key, 0) == 0) return std::atof(line.c_str() + key.size());
   }
   return -1;
 }
 
+}  // namespace
+
+double PeakRssMb(pid_t pid) {
+  const double kb = StatusValue(pid, "VmHWM:");
+  return kb < 0 ? -1 : kb / 1024.0;
+}
+
 std::string Footprint(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  double rss_mb = -1;
-  int threads = -1;
-  while (std::getline(in, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) rss_mb = std::atof(line.c_str() + 6) / 1024.0;
-    if (line.rfind("Threads:", 0) == 0) threads = std::atoi(line.c_str() + 8);
-  }
-  return absl::StrFormat("peak RSS %.0f MB, %d threads", rss_mb, threads);
+  return absl::StrFormat("peak RSS %.0f MB, %.0f threads", PeakRssMb(pid),
+                         StatusValue(pid, "Threads:"));
 }
 
 double LoadAverage() {
