@@ -23,6 +23,18 @@ bool CheckpointedSince(const WalCheckpointer& checkpointer, int64_t after) {
   return checkpointer.checkpoints() > after;
 }
 
+// Commits `rows` rows of 4000 bytes (a page each) in one transaction.
+void CommitRows(Connection& writer, int rows) {
+  const std::string blob(4000, 'x');
+  ASSERT_TRUE(writer.Exec("BEGIN IMMEDIATE").ok());
+  for (int row = 0; row < rows; ++row) {
+    auto insert = writer.Prepare("INSERT INTO t(data) VALUES(?)");
+    ASSERT_TRUE(insert.ok()) << insert.status();
+    ASSERT_TRUE(insert->BindBlob(1, blob).Run().ok());
+  }
+  ASSERT_TRUE(writer.Exec("COMMIT").ok());
+}
+
 TEST(WalCheckpointerTest, CopiesTheLogBackAndKeepsItBounded) {
   testing::TempDir dir;
   const std::string path = dir.path() + "/wal.db";
@@ -31,19 +43,10 @@ TEST(WalCheckpointerTest, CopiesTheLogBackAndKeepsItBounded) {
   auto checkpointer = WalCheckpointer::Start(path, **writer, {}, /*pages=*/256);
   ASSERT_TRUE(checkpointer.ok()) << checkpointer.status();
   ASSERT_TRUE((*writer)->Exec("CREATE TABLE t(id INTEGER PRIMARY KEY, data BLOB)").ok());
-  const std::string blob(4000, 'x');
   constexpr int kRounds = 8;  // Of 2 MB each, 16 MB in all.
   for (int round = 0; round < kRounds; ++round) {
     const int64_t before = (*checkpointer)->checkpoints();
-    for (int i = 0; i < 5; ++i) {
-      ASSERT_TRUE((*writer)->Exec("BEGIN IMMEDIATE").ok());
-      for (int row = 0; row < 100; ++row) {
-        auto insert = (*writer)->Prepare("INSERT INTO t(data) VALUES(?)");
-        ASSERT_TRUE(insert.ok()) << insert.status();
-        ASSERT_TRUE(insert->BindBlob(1, blob).Run().ok());
-      }
-      ASSERT_TRUE((*writer)->Exec("COMMIT").ok());
-    }
+    for (int i = 0; i < 5; ++i) ASSERT_NO_FATAL_FAILURE(CommitRows(**writer, 100));
     // 500 pages and more: past the threshold, so the thread checkpoints.
     ASSERT_TRUE(CheckpointedSince(**checkpointer, before)) << "round " << round;
   }
@@ -75,14 +78,7 @@ TEST(WalCheckpointerTest, AfterABurstTheLogFileShrinksBackToTheThreshold) {
   ASSERT_TRUE((*writer)->Exec("CREATE TABLE t(id INTEGER PRIMARY KEY, data BLOB)").ok());
   // One transaction of 8 MB: nothing can be copied back before it commits,
   // so the log grows past its bound.
-  const std::string blob(4000, 'x');
-  ASSERT_TRUE((*writer)->Exec("BEGIN IMMEDIATE").ok());
-  for (int row = 0; row < 2000; ++row) {
-    auto insert = (*writer)->Prepare("INSERT INTO t(data) VALUES(?)");
-    ASSERT_TRUE(insert.ok()) << insert.status();
-    ASSERT_TRUE(insert->BindBlob(1, blob).Run().ok());
-  }
-  ASSERT_TRUE((*writer)->Exec("COMMIT").ok());
+  ASSERT_NO_FATAL_FAILURE(CommitRows(**writer, 2000));
   EXPECT_GE(std::filesystem::file_size(path + "-wal"), 7u << 20);
   // That commit found the log at its bound and copied it back; the next
   // ones rewind the log and cut the file.
